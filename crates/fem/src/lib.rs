@@ -1,0 +1,11 @@
+//! maxillo-fem: the finite-element engine of maxillo.
+//!
+//! One module per concept: [`element`] (shapes, faces, element matrices), [`quadrature`],
+//! [`material`], [`mesh`], [`model`], [`assembly`], [`solve`]. The engine is unit-agnostic
+//! and never reads a file.
+
+pub mod element;
+pub mod material;
+pub mod mesh;
+pub mod model;
+pub mod quadrature;

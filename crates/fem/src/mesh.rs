@@ -1,0 +1,61 @@
+//! Nodes and elements.
+
+use crate::element::ElementType;
+
+/// One element: its type, its nodes (0-based indices into [`Mesh::coords`]) and its label.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Element {
+    pub kind: ElementType,
+    pub nodes: Vec<usize>,
+    /// The user's label (the deck's element number), for messages and output.
+    pub label: u64,
+}
+
+/// A finite-element mesh. Coordinates are always stored as 3D points; 2D meshes have z = 0.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    pub coords: Vec<[f64; 3]>,
+    /// The user's node labels (the deck's node numbers), parallel to `coords`.
+    pub node_labels: Vec<u64>,
+    pub elements: Vec<Element>,
+}
+
+impl Mesh {
+    /// Spatial dimension: 2 when every element is a plane element, else 3.
+    /// An empty mesh is 3D.
+    pub fn dim(&self) -> usize {
+        if !self.elements.is_empty() && self.elements.iter().all(|e| e.kind.shape.dim() == 2) {
+            2
+        } else {
+            3
+        }
+    }
+
+    pub fn num_nodes(&self) -> usize {
+        self.coords.len()
+    }
+
+    /// Coordinates of an element's nodes.
+    pub fn element_coords(&self, e: usize) -> Vec<[f64; 3]> {
+        self.elements[e]
+            .nodes
+            .iter()
+            .map(|&n| self.coords[n])
+            .collect()
+    }
+
+    /// Node labels of an element's nodes.
+    pub fn element_node_labels(&self, e: usize) -> Vec<u64> {
+        self.elements[e]
+            .nodes
+            .iter()
+            .map(|&n| self.node_labels[n])
+            .collect()
+    }
+
+    /// Index of the node with this label, by linear search (meshes built in code keep
+    /// their own maps; this is for tests and small tools).
+    pub fn node_by_label(&self, label: u64) -> Option<usize> {
+        self.node_labels.iter().position(|&l| l == label)
+    }
+}
