@@ -4,8 +4,11 @@
 //! [`material`], [`mesh`], [`model`], [`assembly`], [`solve`]. The engine is unit-agnostic
 //! and never reads a file.
 
+pub mod assembly;
 pub mod element;
+pub mod generate;
 pub mod material;
 pub mod mesh;
 pub mod model;
 pub mod quadrature;
+pub mod solve;

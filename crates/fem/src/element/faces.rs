@@ -56,7 +56,9 @@ pub fn face_nodes(shape: Shape, face: usize) -> Option<&'static [usize]> {
 
 /// Number of faces of `shape`.
 pub fn face_count(shape: Shape) -> usize {
-    (0..).take_while(|&f| face_nodes(shape, f).is_some()).count()
+    (0..)
+        .take_while(|&f| face_nodes(shape, f).is_some())
+        .count()
 }
 
 /// The shape of a face: a line (2 or 3 nodes) in 2D, a triangle or quadrilateral in 3D.

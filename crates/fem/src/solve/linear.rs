@@ -1,0 +1,455 @@
+//! The linear static solver: assemble, eliminate prescribed dofs, factor, solve, recover
+//! reactions and stresses.
+
+use std::time::Instant;
+
+use nalgebra::{DMatrix, Matrix6};
+use rayon::prelude::*;
+
+use super::ordering;
+use super::rigid;
+use super::sparse::{CholeskySolver, Ordering, SparseError};
+use super::SolveError;
+use crate::assembly::{self, Dof, DofMap};
+use crate::element::stiffness as el;
+use crate::element::{faces, Analysis};
+use crate::model::{Model, Step};
+
+/// Which fill-reducing ordering to use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum OrderingChoice {
+    /// Nested dissection (METIS) for 3D models, minimum degree for plane ones.
+    #[default]
+    Auto,
+    Amd,
+    NestedDissection,
+}
+
+/// Solver settings.
+#[derive(Clone, Copy, Debug)]
+pub struct Options {
+    pub ordering: OrderingChoice,
+    /// Threads for the factorization and assembly (the rayon pool is used for assembly).
+    pub threads: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            ordering: OrderingChoice::Auto,
+            threads: rayon::current_num_threads(),
+        }
+    }
+}
+
+/// Wall time of each phase, seconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Timings {
+    pub assemble: f64,
+    pub order: f64,
+    pub symbolic: f64,
+    pub factor: f64,
+    pub solve: f64,
+    pub recover: f64,
+}
+
+/// Size and cost figures of a solve.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Stats {
+    pub equations: usize,
+    /// Stored entries of the upper triangle of K.
+    pub nonzeros: usize,
+    pub factor_nonzeros: usize,
+    pub factor_flops: f64,
+    pub ordering: String,
+    pub timings: Timings,
+}
+
+/// The result of a linear static step. Vectors are indexed by global dof
+/// `node * dpn + d`.
+#[derive(Clone, Debug)]
+pub struct StaticSolution {
+    pub dpn: usize,
+    pub u: Vec<f64>,
+    /// Reaction forces at prescribed dofs (zero elsewhere).
+    pub reactions: Vec<f64>,
+    pub stats: Stats,
+}
+
+/// The element's material stiffness in global axes.
+///
+/// # Errors
+/// [`SolveError::NoElastic`] when the material has no linear elastic constants.
+pub fn element_material(model: &Model, e: usize) -> Result<Matrix6<f64>, SolveError> {
+    let sec = &model.sections[e];
+    let mat = &model.materials[sec.material];
+    let law = mat.elastic.ok_or_else(|| SolveError::NoElastic {
+        element: model.mesh.elements[e].label,
+        material: mat.name.clone(),
+    })?;
+    let d = law.stiffness();
+    Ok(match (&sec.orientation, law.is_isotropic()) {
+        (Some(o), false) => o.rotate_stiffness(&d),
+        _ => d,
+    })
+}
+
+fn element_error(model: &Model, e: usize, source: el::ElementError) -> SolveError {
+    let elem = &model.mesh.elements[e];
+    SolveError::Element {
+        element: elem.label,
+        kind: elem.kind.name(),
+        source,
+    }
+}
+
+/// The small-strain stiffness of element `e`.
+///
+/// # Errors
+/// [`SolveError`] for a missing material or a non-positive Jacobian.
+pub fn element_stiffness(model: &Model, e: usize) -> Result<DMatrix<f64>, SolveError> {
+    let d = element_material(model, e)?;
+    let elem = &model.mesh.elements[e];
+    let coords = model.mesh.element_coords(e);
+    el::stiffness(elem.kind, &coords, &d, model.sections[e].thickness)
+        .map_err(|s| element_error(model, e, s))
+}
+
+/// Checks every element's Jacobian at its quadrature points and nodes.
+///
+/// # Errors
+/// [`SolveError::Element`] naming the first inverted or degenerate element.
+pub fn check_elements(model: &Model) -> Result<(), SolveError> {
+    (0..model.mesh.elements.len())
+        .into_par_iter()
+        .try_for_each(|e| {
+            let coords = model.mesh.element_coords(e);
+            el::check_jacobian(model.mesh.elements[e].kind.shape, &coords)
+                .map(|_| ())
+                .map_err(|s| element_error(model, e, s))
+        })
+}
+
+/// External nodal forces of a step (concentrated loads, face pressures, gravity), full dof
+/// vector.
+///
+/// # Errors
+/// [`SolveError`] for a pressure on a face the element lacks, gravity without density, or a
+/// load on a node that belongs to no element.
+pub fn external_forces(model: &Model, step: &Step) -> Result<Vec<f64>, SolveError> {
+    let dpn = model.dofs_per_node();
+    let mesh = &model.mesh;
+    let mut f = vec![0.0; mesh.num_nodes() * dpn];
+    let mut used = vec![false; mesh.num_nodes()];
+    for e in &mesh.elements {
+        for &n in &e.nodes {
+            used[n] = true;
+        }
+    }
+    for l in &step.nodal_loads {
+        if l.dof >= dpn {
+            continue;
+        }
+        if !used[l.node] {
+            return Err(SolveError::LoadOnUnusedNode {
+                node: mesh.node_labels[l.node],
+            });
+        }
+        f[l.node * dpn + l.dof] += l.value;
+    }
+    for p in &step.pressures {
+        let elem = &mesh.elements[p.element];
+        let coords = mesh.element_coords(p.element);
+        let fe = el::pressure_load(
+            elem.kind,
+            &coords,
+            p.face,
+            p.magnitude,
+            model.sections[p.element].thickness,
+        )
+        .ok_or_else(|| SolveError::BadFace {
+            element: elem.label,
+            face: p.face + 1,
+            faces: faces::face_count(elem.kind.shape),
+        })?;
+        for (k, g) in assembly_dofs(&elem.nodes, dpn).into_iter().enumerate() {
+            f[g] += fe[k];
+        }
+    }
+    for g in &step.gravity {
+        let elem = &mesh.elements[g.element];
+        let mat = model.material_of(g.element);
+        let rho = mat.density.ok_or_else(|| SolveError::NoDensity {
+            element: elem.label,
+            material: mat.name.clone(),
+        })?;
+        let b = [
+            rho * g.magnitude * g.direction[0],
+            rho * g.magnitude * g.direction[1],
+            rho * g.magnitude * g.direction[2],
+        ];
+        let coords = mesh.element_coords(g.element);
+        let fe = el::body_load(elem.kind, &coords, b, model.sections[g.element].thickness)
+            .map_err(|s| element_error(model, g.element, s))?;
+        for (k, gd) in assembly_dofs(&elem.nodes, dpn).into_iter().enumerate() {
+            f[gd] += fe[k];
+        }
+    }
+    Ok(f)
+}
+
+fn assembly_dofs(nodes: &[usize], dpn: usize) -> Vec<usize> {
+    nodes
+        .iter()
+        .flat_map(|&n| (0..dpn).map(move |d| n * dpn + d))
+        .collect()
+}
+
+/// The prescribed (node, dof, value) triples of a step, plane models keeping dofs 1-2.
+pub fn prescribed_of(model: &Model, step: &Step) -> Vec<(usize, usize, f64)> {
+    let dpn = model.dofs_per_node();
+    step.prescribed
+        .iter()
+        .filter(|p| p.dof < dpn)
+        .map(|p| (p.node, p.dof, p.value))
+        .collect()
+}
+
+/// Builds the sparse solver for a model's free dofs: pattern, ordering, symbolic analysis.
+/// Returns the solver and the (order, symbolic) times.
+///
+/// # Errors
+/// [`SolveError::Sparse`] if the symbolic analysis fails.
+pub fn analyse(
+    model: &Model,
+    dofs: &DofMap,
+    options: &Options,
+) -> Result<(CholeskySolver, String, f64, f64), SolveError> {
+    let t = Instant::now();
+    let graph = assembly::node_graph(&model.mesh);
+    let pattern = assembly::pattern(&graph, dofs);
+    let nd = match options.ordering {
+        OrderingChoice::NestedDissection => true,
+        OrderingChoice::Amd => false,
+        OrderingChoice::Auto => model.mesh.dim() == 3 && dofs.num_equations() > 3000,
+    };
+    let (ordering, name) = if nd {
+        let node_order = ordering::nested_dissection(&graph);
+        (
+            Ordering::Custom(assembly::expand_node_ordering(&node_order, dofs)),
+            "nested dissection (METIS)".to_string(),
+        )
+    } else {
+        (Ordering::Amd, "approximate minimum degree".to_string())
+    };
+    let t_order = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let solver =
+        CholeskySolver::analyse(pattern, &ordering, options.threads).map_err(SolveError::Sparse)?;
+    Ok((solver, name, t_order, t.elapsed().as_secs_f64()))
+}
+
+/// Maps a factorization failure to the node and dof it concerns.
+pub fn singular_error(model: &Model, dofs: &DofMap, err: SparseError) -> SolveError {
+    match err {
+        SparseError::NotPositiveDefinite { equation } => {
+            let g = dofs.equations.get(equation).copied().unwrap_or(0);
+            SolveError::Singular {
+                node: model
+                    .mesh
+                    .node_labels
+                    .get(g / dofs.dpn)
+                    .copied()
+                    .unwrap_or(0),
+                dof: g % dofs.dpn + 1,
+            }
+        }
+        other => SolveError::Sparse(other),
+    }
+}
+
+/// Solves a linear static step.
+///
+/// # Errors
+/// [`SolveError`]: an inverted element, a material without elastic constants, a free
+/// rigid-body motion, a singular stiffness, an invalid load.
+pub fn solve_static(
+    model: &Model,
+    step: &Step,
+    options: &Options,
+) -> Result<StaticSolution, SolveError> {
+    let dpn = model.dofs_per_node();
+    check_elements(model)?;
+    let prescribed = prescribed_of(model, step);
+    let dofs = DofMap::new(&model.mesh, dpn, &prescribed);
+    let fixed: Vec<usize> = dofs.fixed.iter().map(|&(g, _)| g).collect();
+    if let Some(free) = rigid::free_rigid_motion(&model.mesh, dpn, &fixed) {
+        return Err(SolveError::RigidBody {
+            motions: free.motions.join(", "),
+            node: free.node_label,
+            part_nodes: free.part_nodes,
+        });
+    }
+    let f_ext = external_forces(model, step)?;
+    let (mut solver, ordering_name, t_order, t_symbolic) = analyse(model, &dofs, options)?;
+
+    let t = Instant::now();
+    let n = dofs.num_equations();
+    let mut values = vec![0.0; solver.pattern().nnz()];
+    let mut rhs = vec![0.0; n];
+    for (eq, &g) in dofs.equations.iter().enumerate() {
+        rhs[eq] = f_ext[g];
+    }
+    let pattern = solver.pattern().clone();
+    assembly::assemble(&model.mesh, &dofs, &pattern, &mut values, &mut rhs, |e| {
+        element_stiffness(model, e).map(|k| (k, None))
+    })?;
+    let t_assemble = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    solver
+        .factor(&values)
+        .map_err(|e| singular_error(model, &dofs, e))?;
+    let t_factor = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    solver.solve_in_place(&mut rhs);
+    let t_solve = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let u = dofs.expand(&rhs);
+    let reactions = reactions(model, &dofs, &u, &f_ext)?;
+    let t_recover = t.elapsed().as_secs_f64();
+    Ok(StaticSolution {
+        dpn,
+        u,
+        reactions,
+        stats: Stats {
+            equations: n,
+            nonzeros: pattern.nnz(),
+            factor_nonzeros: solver.factor_nnz(),
+            factor_flops: solver.factor_flops(),
+            ordering: ordering_name,
+            timings: Timings {
+                assemble: t_assemble,
+                order: t_order,
+                symbolic: t_symbolic,
+                factor: t_factor,
+                solve: t_solve,
+                recover: t_recover,
+            },
+        },
+    })
+}
+
+/// Reaction forces K u - f at the prescribed dofs, from the elements that touch them.
+fn reactions(
+    model: &Model,
+    dofs: &DofMap,
+    u: &[f64],
+    f_ext: &[f64],
+) -> Result<Vec<f64>, SolveError> {
+    let dpn = dofs.dpn;
+    let touching: Vec<usize> = (0..model.mesh.elements.len())
+        .filter(|&e| {
+            model.mesh.elements[e]
+                .nodes
+                .iter()
+                .any(|&n| (0..dpn).any(|d| matches!(dofs.dofs[n * dpn + d], Dof::Fixed(_))))
+        })
+        .collect();
+    let parts: Vec<Result<(usize, Vec<f64>), SolveError>> = touching
+        .par_iter()
+        .map(|&e| {
+            let k = element_stiffness(model, e)?;
+            let g = assembly_dofs(&model.mesh.elements[e].nodes, dpn);
+            let ue: Vec<f64> = g.iter().map(|&i| u[i]).collect();
+            let fe = &k * nalgebra::DVector::from_vec(ue);
+            Ok((e, fe.as_slice().to_vec()))
+        })
+        .collect();
+    let mut r = vec![0.0; u.len()];
+    for p in parts {
+        let (e, fe) = p?;
+        for (k, g) in assembly_dofs(&model.mesh.elements[e].nodes, dpn)
+            .into_iter()
+            .enumerate()
+        {
+            r[g] += fe[k];
+        }
+    }
+    for (g, v) in r.iter_mut().enumerate() {
+        if matches!(dofs.dofs[g], Dof::Fixed(_)) {
+            *v -= f_ext[g];
+        } else {
+            *v = 0.0;
+        }
+    }
+    Ok(r)
+}
+
+/// Nodal strain and stress (Voigt, 6 components each), averaged over the elements that
+/// share each node. Nodes in no element get zeros.
+///
+/// # Errors
+/// [`SolveError`] for a missing material or a non-positive Jacobian.
+pub fn nodal_strain_stress(
+    model: &Model,
+    u: &[f64],
+) -> Result<(Vec<[f64; 6]>, Vec<[f64; 6]>), SolveError> {
+    let dpn = model.dofs_per_node();
+    let nn = model.mesh.num_nodes();
+    let per_element: Vec<Result<Vec<([f64; 6], [f64; 6])>, SolveError>> = (0..model
+        .mesh
+        .elements
+        .len())
+        .into_par_iter()
+        .map(|e| {
+            let elem = &model.mesh.elements[e];
+            let d = element_material(model, e)?;
+            let coords = model.mesh.element_coords(e);
+            let ue: Vec<f64> = assembly_dofs(&elem.nodes, dpn)
+                .into_iter()
+                .map(|g| u[g])
+                .collect();
+            let mut v =
+                el::nodal_strain_stress(elem.kind, &coords, &d, model.sections[e].thickness, &ue)
+                    .map_err(|s| element_error(model, e, s))?;
+            if elem.kind.analysis == Analysis::PlaneStress {
+                // Out-of-plane strain from sigma_33 = 0.
+                let s = d.try_inverse().unwrap_or_else(Matrix6::zeros);
+                for (eps, sig) in v.iter_mut() {
+                    eps[2] = (0..6).map(|k| s[(2, k)] * sig[k]).sum();
+                }
+            }
+            Ok(v)
+        })
+        .collect();
+    let mut strain = vec![[0.0; 6]; nn];
+    let mut stress = vec![[0.0; 6]; nn];
+    let mut count = vec![0usize; nn];
+    for (e, r) in per_element.into_iter().enumerate() {
+        for (a, (eps, sig)) in r?.into_iter().enumerate() {
+            let n = model.mesh.elements[e].nodes[a];
+            for k in 0..6 {
+                strain[n][k] += eps[k];
+                stress[n][k] += sig[k];
+            }
+            count[n] += 1;
+        }
+    }
+    for n in 0..nn {
+        if count[n] > 0 {
+            for k in 0..6 {
+                strain[n][k] /= count[n] as f64;
+                stress[n][k] /= count[n] as f64;
+            }
+        }
+    }
+    Ok((strain, stress))
+}
+
+/// Von Mises equivalent stress of a Voigt stress.
+pub fn von_mises(s: &[f64; 6]) -> f64 {
+    let d = (s[0] - s[1]).powi(2) + (s[1] - s[2]).powi(2) + (s[2] - s[0]).powi(2);
+    (0.5 * d + 3.0 * (s[3] * s[3] + s[4] * s[4] + s[5] * s[5])).sqrt()
+}
