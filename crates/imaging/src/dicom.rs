@@ -1,0 +1,528 @@
+//! DICOM CT series: reading a folder of slices into a [`Volume`], and writing one.
+//!
+//! Slices are grouped by SeriesInstanceUID, sorted along the slice normal (the cross
+//! product of the ImageOrientationPatient row and column directions) by the projection of
+//! ImagePositionPatient, and checked for consistent orientation, pixel spacing, size and
+//! regular slice spacing. RescaleSlope/RescaleIntercept are applied, so values are in HU.
+//! Uncompressed transfer syntaxes are read (implicit and explicit VR little endian,
+//! explicit VR big endian); compressed pixel data are reported as unsupported.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use dicom_core::value::PrimitiveValue;
+use dicom_core::{DataElement, Tag, VR};
+use dicom_dictionary_std::tags;
+use dicom_object::{FileMetaTableBuilder, InMemDicomObject};
+
+use crate::volume::norm;
+use crate::{Affine, ImagingError, Volume};
+
+const CT_IMAGE_STORAGE: &str = "1.2.840.10008.5.1.4.1.1.2";
+const EXPLICIT_VR_LE: &str = "1.2.840.10008.1.2.1";
+const IMPLICIT_VR_LE: &str = "1.2.840.10008.1.2";
+const EXPLICIT_VR_BE: &str = "1.2.840.10008.1.2.2";
+
+/// One slice as read from its file.
+struct Slice {
+    path: PathBuf,
+    position: [f64; 3],
+    row_dir: [f64; 3],
+    col_dir: [f64; 3],
+    /// (between rows, between columns), mm.
+    spacing: [f64; 2],
+    rows: usize,
+    cols: usize,
+    values: Vec<f32>,
+}
+
+/// Reads the DICOM CT series in `dir` (the files directly inside it).
+///
+/// `series` selects a SeriesInstanceUID; without it the folder must hold exactly one series.
+/// Files that are not DICOM (no `DICM` preamble) are skipped.
+///
+/// # Errors
+/// [`ImagingError::NoDicom`] when no file in `dir` is DICOM, [`ImagingError::SeveralSeries`]
+/// (listing each UID with its slice count and description) when several series are present
+/// and none is selected, [`ImagingError::SeriesNotFound`], [`ImagingError::Dicom`] for a
+/// slice lacking a geometry attribute or holding inconsistent pixel data,
+/// [`ImagingError::Unsupported`] for compressed transfer syntaxes or unusual pixel formats,
+/// and [`ImagingError::IrregularSeries`] for mixed orientations or sizes, duplicate or
+/// missing slices, or irregular slice spacing.
+pub fn read_series(dir: &Path, series: Option<&str>) -> Result<Volume, ImagingError> {
+    let mut names: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| ImagingError::io(dir, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file())
+        .collect();
+    names.sort();
+    // Headers first: group by series without decoding pixel data.
+    let mut groups: BTreeMap<String, Vec<(PathBuf, String)>> = BTreeMap::new();
+    for p in &names {
+        if !has_preamble(p) {
+            continue;
+        }
+        let obj = dicom_object::OpenFileOptions::new()
+            .read_until(tags::PIXEL_DATA)
+            .open_file(p)
+            .map_err(|e| ImagingError::Dicom {
+                path: p.clone(),
+                reason: format!("cannot parse DICOM file: {e}"),
+            })?;
+        let uid = text(&obj, tags::SERIES_INSTANCE_UID).unwrap_or_default();
+        let desc = text(&obj, tags::SERIES_DESCRIPTION).unwrap_or_default();
+        groups.entry(uid).or_default().push((p.clone(), desc));
+    }
+    if groups.is_empty() {
+        return Err(ImagingError::NoDicom {
+            dir: dir.to_path_buf(),
+        });
+    }
+    let listing = || -> Vec<String> {
+        groups
+            .iter()
+            .map(|(uid, files)| {
+                let d = &files[0].1;
+                if d.is_empty() {
+                    format!("{uid} ({} slices)", files.len())
+                } else {
+                    format!("{uid} ({} slices, \"{d}\")", files.len())
+                }
+            })
+            .collect()
+    };
+    let files = match series {
+        Some(uid) => match groups.get(uid) {
+            Some(f) => f,
+            None => {
+                return Err(ImagingError::SeriesNotFound {
+                    dir: dir.to_path_buf(),
+                    uid: uid.to_string(),
+                    available: listing(),
+                })
+            }
+        },
+        None if groups.len() > 1 => {
+            return Err(ImagingError::SeveralSeries {
+                dir: dir.to_path_buf(),
+                series: listing(),
+            })
+        }
+        None => groups.values().next().map(|v| v.as_slice()).unwrap_or(&[]),
+    };
+    let mut slices = Vec::with_capacity(files.len());
+    for (p, _) in files {
+        slices.push(read_slice(p)?);
+    }
+    assemble(dir, slices)
+}
+
+fn has_preamble(p: &Path) -> bool {
+    use std::io::Read;
+    let mut buf = [0u8; 132];
+    std::fs::File::open(p)
+        .and_then(|mut f| f.read_exact(&mut buf))
+        .map(|_| &buf[128..132] == b"DICM")
+        .unwrap_or(false)
+}
+
+type Obj = dicom_object::DefaultDicomObject;
+
+fn text(obj: &Obj, tag: Tag) -> Option<String> {
+    obj.element_opt(tag)
+        .ok()
+        .flatten()
+        .and_then(|e| e.to_str().ok())
+        .map(|s| s.trim().trim_end_matches('\0').to_string())
+}
+
+fn floats(obj: &Obj, path: &Path, tag: Tag, name: &str, n: usize) -> Result<Vec<f64>, ImagingError> {
+    let missing = || ImagingError::Dicom {
+        path: path.to_path_buf(),
+        reason: format!("missing or malformed {name} (expected {n} numbers)"),
+    };
+    let v = obj
+        .element_opt(tag)
+        .ok()
+        .flatten()
+        .ok_or_else(missing)?
+        .to_multi_float64()
+        .map_err(|_| missing())?;
+    if v.len() != n || v.iter().any(|x| !x.is_finite()) {
+        return Err(missing());
+    }
+    Ok(v)
+}
+
+fn uint(obj: &Obj, path: &Path, tag: Tag, name: &str) -> Result<usize, ImagingError> {
+    obj.element_opt(tag)
+        .ok()
+        .flatten()
+        .and_then(|e| e.to_int::<i64>().ok())
+        .filter(|&v| v >= 0)
+        .map(|v| v as usize)
+        .ok_or_else(|| ImagingError::Dicom {
+            path: path.to_path_buf(),
+            reason: format!("missing or malformed {name} (expected a non-negative integer)"),
+        })
+}
+
+fn read_slice(path: &Path) -> Result<Slice, ImagingError> {
+    let obj = dicom_object::open_file(path).map_err(|e| ImagingError::Dicom {
+        path: path.to_path_buf(),
+        reason: format!("cannot parse DICOM file: {e}"),
+    })?;
+    let ts = obj.meta().transfer_syntax().trim_end_matches('\0').to_string();
+    let big_endian = ts == EXPLICIT_VR_BE;
+    if ts != EXPLICIT_VR_LE && ts != IMPLICIT_VR_LE && !big_endian {
+        return Err(ImagingError::Unsupported {
+            path: path.to_path_buf(),
+            what: format!(
+                "transfer syntax {ts} (compressed pixel data); expected an uncompressed \
+                 transfer syntax (implicit or explicit VR little endian)"
+            ),
+        });
+    }
+    let position = floats(&obj, path, tags::IMAGE_POSITION_PATIENT, "ImagePositionPatient", 3)?;
+    let iop = floats(&obj, path, tags::IMAGE_ORIENTATION_PATIENT, "ImageOrientationPatient", 6)?;
+    let ps = floats(&obj, path, tags::PIXEL_SPACING, "PixelSpacing", 2)?;
+    let rows = uint(&obj, path, tags::ROWS, "Rows")?;
+    let cols = uint(&obj, path, tags::COLUMNS, "Columns")?;
+    let bits = uint(&obj, path, tags::BITS_ALLOCATED, "BitsAllocated")?;
+    let signed = uint(&obj, path, tags::PIXEL_REPRESENTATION, "PixelRepresentation")? == 1;
+    let spp = uint(&obj, path, tags::SAMPLES_PER_PIXEL, "SamplesPerPixel").unwrap_or(1);
+    let frames = text(&obj, tags::NUMBER_OF_FRAMES)
+        .and_then(|s| s.parse::<usize>().ok())
+        .unwrap_or(1);
+    if spp != 1 || frames != 1 || !(bits == 8 || bits == 16) {
+        return Err(ImagingError::Unsupported {
+            path: path.to_path_buf(),
+            what: format!(
+                "pixel format (SamplesPerPixel {spp}, NumberOfFrames {frames}, BitsAllocated \
+                 {bits}); expected single-frame greyscale with 8 or 16 bits"
+            ),
+        });
+    }
+    let slope = text(&obj, tags::RESCALE_SLOPE)
+        .and_then(|s| s.parse::<f64>().ok())
+        .unwrap_or(1.0);
+    let inter = text(&obj, tags::RESCALE_INTERCEPT)
+        .and_then(|s| s.parse::<f64>().ok())
+        .unwrap_or(0.0);
+    let row_dir = [iop[0], iop[1], iop[2]];
+    let col_dir = [iop[3], iop[4], iop[5]];
+    if (norm(row_dir) - 1.0).abs() > 1e-3 || (norm(col_dir) - 1.0).abs() > 1e-3 || dot(row_dir, col_dir).abs() > 1e-3 {
+        return Err(ImagingError::Dicom {
+            path: path.to_path_buf(),
+            reason: format!("ImageOrientationPatient {iop:?} is not two orthogonal unit vectors"),
+        });
+    }
+    if !(ps[0] > 0.0 && ps[1] > 0.0) {
+        return Err(ImagingError::Dicom {
+            path: path.to_path_buf(),
+            reason: format!("PixelSpacing {ps:?}; expected two positive values in mm"),
+        });
+    }
+    let pixel = obj.element(tags::PIXEL_DATA).map_err(|_| ImagingError::Dicom {
+        path: path.to_path_buf(),
+        reason: "no PixelData".into(),
+    })?;
+    let n = rows * cols;
+    let bad_len = |found: usize| ImagingError::Dicom {
+        path: path.to_path_buf(),
+        reason: format!("PixelData holds {found} samples; Rows x Columns = {rows} x {cols} = {n}"),
+    };
+    let scale = |x: f64| (x * slope + inter) as f32;
+    let values: Vec<f32> = match pixel.value().primitive() {
+        Some(PrimitiveValue::U8(b)) if bits == 16 => {
+            if b.len() < 2 * n {
+                return Err(bad_len(b.len() / 2));
+            }
+            b.chunks_exact(2)
+                .take(n)
+                .map(|c| {
+                    let raw = if big_endian { [c[1], c[0]] } else { [c[0], c[1]] };
+                    let v = if signed {
+                        i16::from_le_bytes(raw) as f64
+                    } else {
+                        u16::from_le_bytes(raw) as f64
+                    };
+                    scale(v)
+                })
+                .collect()
+        }
+        Some(PrimitiveValue::U8(b)) => {
+            if b.len() < n {
+                return Err(bad_len(b.len()));
+            }
+            b.iter()
+                .take(n)
+                .map(|&x| scale(if signed { x as i8 as f64 } else { x as f64 }))
+                .collect()
+        }
+        Some(PrimitiveValue::U16(v)) => {
+            if v.len() < n {
+                return Err(bad_len(v.len()));
+            }
+            v.iter()
+                .take(n)
+                .map(|&x| scale(if signed { x as i16 as f64 } else { x as f64 }))
+                .collect()
+        }
+        Some(PrimitiveValue::I16(v)) => {
+            if v.len() < n {
+                return Err(bad_len(v.len()));
+            }
+            v.iter().take(n).map(|&x| scale(x as f64)).collect()
+        }
+        _ => {
+            return Err(ImagingError::Unsupported {
+                path: path.to_path_buf(),
+                what: "PixelData encoding (encapsulated or not a native OB/OW value)".into(),
+            })
+        }
+    };
+    Ok(Slice {
+        path: path.to_path_buf(),
+        position: [position[0], position[1], position[2]],
+        row_dir,
+        col_dir,
+        spacing: [ps[0], ps[1]],
+        rows,
+        cols,
+        values,
+    })
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn assemble(dir: &Path, mut slices: Vec<Slice>) -> Result<Volume, ImagingError> {
+    let irregular = |reason: String| ImagingError::IrregularSeries {
+        dir: dir.to_path_buf(),
+        reason,
+    };
+    let first = &slices[0];
+    let (row_dir, col_dir, spacing, rows, cols) =
+        (first.row_dir, first.col_dir, first.spacing, first.rows, first.cols);
+    for s in &slices[1..] {
+        let same_dir = (0..3).all(|a| {
+            (s.row_dir[a] - row_dir[a]).abs() < 1e-4 && (s.col_dir[a] - col_dir[a]).abs() < 1e-4
+        });
+        if !same_dir {
+            return Err(irregular(format!(
+                "{} has ImageOrientationPatient {:?}, {} has {:?}",
+                s.path.display(),
+                [s.row_dir, s.col_dir],
+                first.path.display(),
+                [row_dir, col_dir]
+            )));
+        }
+        if s.rows != rows || s.cols != cols {
+            return Err(irregular(format!(
+                "{} is {} x {} pixels, {} is {rows} x {cols}",
+                s.path.display(),
+                s.rows,
+                s.cols,
+                first.path.display()
+            )));
+        }
+        if (s.spacing[0] - spacing[0]).abs() > 1e-4 || (s.spacing[1] - spacing[1]).abs() > 1e-4 {
+            return Err(irregular(format!(
+                "{} has PixelSpacing {:?}, {} has {:?}",
+                s.path.display(),
+                s.spacing,
+                first.path.display(),
+                spacing
+            )));
+        }
+    }
+    let normal = cross(row_dir, col_dir);
+    slices.sort_by(|a, b| dot(a.position, normal).total_cmp(&dot(b.position, normal)));
+    let nz = slices.len();
+    let step;
+    if nz > 1 {
+        let gaps: Vec<f64> = slices
+            .windows(2)
+            .map(|w| dot(w[1].position, normal) - dot(w[0].position, normal))
+            .collect();
+        let mut sorted = gaps.clone();
+        sorted.sort_by(f64::total_cmp);
+        let median = sorted[sorted.len() / 2];
+        for (i, &g) in gaps.iter().enumerate() {
+            let (a, b) = (&slices[i], &slices[i + 1]);
+            if g < 1e-3 {
+                return Err(irregular(format!(
+                    "{} and {} lie at the same position along the slice normal \
+                     (duplicate slices, or several series sharing one SeriesInstanceUID)",
+                    a.path.display(),
+                    b.path.display()
+                )));
+            }
+            let tol = 0.01 * median + 1e-3;
+            if (g - median).abs() > tol {
+                let missing = (g / median).round() as i64 - 1;
+                return Err(irregular(if missing >= 1 {
+                    format!(
+                        "{missing} slice(s) missing between {} and {} ({g:.3} mm apart, \
+                         expected {median:.3} mm)",
+                        a.path.display(),
+                        b.path.display()
+                    )
+                } else {
+                    format!(
+                        "slice spacing {g:.3} mm between {} and {}, expected {median:.3} mm \
+                         as elsewhere in the series",
+                        a.path.display(),
+                        b.path.display()
+                    )
+                }));
+            }
+        }
+        let (p0, pn) = (slices[0].position, slices[nz - 1].position);
+        step = [0, 1, 2].map(|a| (pn[a] - p0[a]) / (nz - 1) as f64);
+    } else {
+        // A single slice: give it the in-plane spacing as thickness.
+        step = normal.map(|x| x * spacing[0].min(spacing[1]));
+    }
+    let p0 = slices[0].position;
+    // Column index i advances along the row direction by the column spacing.
+    let mut m = [[0.0; 4]; 3];
+    for r in 0..3 {
+        m[r][0] = row_dir[r] * spacing[1];
+        m[r][1] = col_dir[r] * spacing[0];
+        m[r][2] = step[r];
+        m[r][3] = p0[r];
+    }
+    let mut data = Vec::with_capacity(rows * cols * nz);
+    for s in &slices {
+        data.extend_from_slice(&s.values);
+    }
+    Volume::new([cols, rows, nz], data, Affine { m })
+}
+
+/// What identifies a written series.
+#[derive(Debug, Clone)]
+pub struct SeriesInfo {
+    pub patient_name: String,
+    pub patient_id: String,
+    pub study_uid: String,
+    pub series_uid: String,
+    pub series_description: String,
+}
+
+impl SeriesInfo {
+    /// Deterministic UIDs under the `2.25` root derived from `seed`.
+    pub fn synthetic(seed: u64, description: &str) -> SeriesInfo {
+        let h = |salt: u64| {
+            let mut x = seed ^ salt.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+            x ^= x >> 33;
+            x = x.wrapping_mul(0xff51_afd7_ed55_8ccd);
+            x ^= x >> 33;
+            x
+        };
+        SeriesInfo {
+            patient_name: "Phantom^Head".into(),
+            patient_id: format!("PHANTOM{:04}", seed % 10000),
+            study_uid: format!("2.25.{}{}", h(1), h(2) % 1000),
+            series_uid: format!("2.25.{}{}", h(3), h(4) % 1000),
+            series_description: description.into(),
+        }
+    }
+}
+
+/// Writes `vol` as a DICOM CT Image Storage series in `dir`, one file per slice
+/// (`slice_0001.dcm`, ...; explicit VR little endian), 16-bit unsigned pixels with
+/// RescaleIntercept -1024 and RescaleSlope 1 (HU below -1024 are clamped).
+///
+/// The grid's first two axes must be orthogonal (they become the row and column
+/// directions); the third gives ImagePositionPatient of each slice.
+///
+/// # Errors
+/// [`ImagingError::InvalidParameter`] when the in-plane axes are not orthogonal,
+/// [`ImagingError::Io`] or [`ImagingError::Dicom`] when a file cannot be written.
+pub fn write_series(dir: &Path, vol: &Volume, info: &SeriesInfo) -> Result<(), ImagingError> {
+    let [nx, ny, nz] = vol.dims;
+    let sp = vol.affine.spacing();
+    let u = vol.affine.column(0).map(|x| x / sp[0]);
+    let v = vol.affine.column(1).map(|x| x / sp[1]);
+    if dot(u, v).abs() > 1e-6 {
+        return Err(ImagingError::InvalidParameter {
+            what: "DICOM geometry".into(),
+            reason: "the first two grid axes are not orthogonal".into(),
+        });
+    }
+    std::fs::create_dir_all(dir).map_err(|e| ImagingError::io(dir, e))?;
+    let ds = |x: f64| format!("{}", (x * 1e6).round() / 1e6);
+    let multi = |xs: &[f64]| xs.iter().map(|&x| ds(x)).collect::<Vec<_>>().join("\\");
+    for k in 0..nz {
+        let pos = vol.position(0, 0, k);
+        let mut pixels = Vec::with_capacity(nx * ny);
+        for j in 0..ny {
+            for i in 0..nx {
+                let hu = vol.get(i, j, k) as f64;
+                pixels.push((hu + 1024.0).round().clamp(0.0, 65535.0) as u16);
+            }
+        }
+        let sop_uid = format!("{}.{}", info.series_uid, k + 1);
+        let el = |tag: Tag, vr: VR, s: String| DataElement::new(tag, vr, PrimitiveValue::from(s));
+        let obj = InMemDicomObject::from_element_iter([
+            el(tags::SOP_CLASS_UID, VR::UI, CT_IMAGE_STORAGE.into()),
+            el(tags::SOP_INSTANCE_UID, VR::UI, sop_uid.clone()),
+            el(tags::MODALITY, VR::CS, "CT".into()),
+            el(tags::PATIENT_NAME, VR::PN, info.patient_name.clone()),
+            el(tags::PATIENT_ID, VR::LO, info.patient_id.clone()),
+            el(tags::STUDY_INSTANCE_UID, VR::UI, info.study_uid.clone()),
+            el(tags::SERIES_INSTANCE_UID, VR::UI, info.series_uid.clone()),
+            el(tags::SERIES_DESCRIPTION, VR::LO, info.series_description.clone()),
+            el(tags::SERIES_NUMBER, VR::IS, "1".into()),
+            el(tags::INSTANCE_NUMBER, VR::IS, format!("{}", k + 1)),
+            el(tags::IMAGE_POSITION_PATIENT, VR::DS, multi(&pos)),
+            el(
+                tags::IMAGE_ORIENTATION_PATIENT,
+                VR::DS,
+                multi(&[u[0], u[1], u[2], v[0], v[1], v[2]]),
+            ),
+            el(tags::PIXEL_SPACING, VR::DS, multi(&[sp[1], sp[0]])),
+            el(tags::SLICE_THICKNESS, VR::DS, ds(sp[2])),
+            el(tags::RESCALE_INTERCEPT, VR::DS, "-1024".into()),
+            el(tags::RESCALE_SLOPE, VR::DS, "1".into()),
+            el(tags::RESCALE_TYPE, VR::LO, "HU".into()),
+            el(tags::PHOTOMETRIC_INTERPRETATION, VR::CS, "MONOCHROME2".into()),
+            DataElement::new(tags::SAMPLES_PER_PIXEL, VR::US, PrimitiveValue::from(1u16)),
+            DataElement::new(tags::ROWS, VR::US, PrimitiveValue::from(ny as u16)),
+            DataElement::new(tags::COLUMNS, VR::US, PrimitiveValue::from(nx as u16)),
+            DataElement::new(tags::BITS_ALLOCATED, VR::US, PrimitiveValue::from(16u16)),
+            DataElement::new(tags::BITS_STORED, VR::US, PrimitiveValue::from(16u16)),
+            DataElement::new(tags::HIGH_BIT, VR::US, PrimitiveValue::from(15u16)),
+            DataElement::new(tags::PIXEL_REPRESENTATION, VR::US, PrimitiveValue::from(0u16)),
+            DataElement::new(tags::PIXEL_DATA, VR::OW, PrimitiveValue::U16(pixels.into())),
+        ]);
+        let file = obj
+            .with_meta(
+                FileMetaTableBuilder::new()
+                    .transfer_syntax(EXPLICIT_VR_LE)
+                    .media_storage_sop_class_uid(CT_IMAGE_STORAGE)
+                    .media_storage_sop_instance_uid(sop_uid),
+            )
+            .map_err(|e| ImagingError::Dicom {
+                path: dir.to_path_buf(),
+                reason: format!("cannot build file meta: {e}"),
+            })?;
+        let path = dir.join(format!("slice_{:04}.dcm", k + 1));
+        file.write_to_file(&path).map_err(|e| ImagingError::Dicom {
+            path: path.clone(),
+            reason: format!("cannot write: {e}"),
+        })?;
+    }
+    Ok(())
+}
