@@ -5,6 +5,7 @@
 //! engineering shear strains (gamma = 2 eps).
 
 pub mod hyperelastic;
+pub mod muscle;
 
 use nalgebra::{Matrix3, Matrix6, Vector3};
 use thiserror::Error;
