@@ -529,7 +529,7 @@ pub fn pressure_load(
     Some(f)
 }
 
-/// Consistent nodal forces of a body force per unit volume `b` (e.g. rho g) on the element.
+/// Consistent nodal forces of a uniform body force per unit volume `b` (e.g. rho g).
 ///
 /// # Errors
 /// [`ElementError`] when the Jacobian is not positive.
@@ -539,13 +539,28 @@ pub fn body_load(
     b: [f64; 3],
     thickness: f64,
 ) -> Result<Vec<f64>, ElementError> {
+    body_load_with(kind, coords, thickness, |_| b)
+}
+
+/// Consistent nodal forces of a body force per unit volume that varies in space, `b(x)`,
+/// integrated with the element's mass rule.
+///
+/// # Errors
+/// [`ElementError`] when the Jacobian is not positive.
+pub fn body_load_with(
+    kind: ElementType,
+    coords: &[[f64; 3]],
+    thickness: f64,
+    b: impl Fn([f64; 3]) -> [f64; 3],
+) -> Result<Vec<f64>, ElementError> {
     let dpn = kind.dofs_per_node();
     let mut f = vec![0.0; coords.len() * dpn];
     for q in quadrature::mass_rule(kind.shape) {
         let pg = point_geometry(kind.shape, coords, q.xi, q.weight, thickness)?;
+        let bx = b(pg.x);
         for (a, &na) in pg.n.iter().enumerate() {
             for k in 0..dpn {
-                f[a * dpn + k] += na * b[k] * pg.dv;
+                f[a * dpn + k] += na * bx[k] * pg.dv;
             }
         }
     }
