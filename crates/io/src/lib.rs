@@ -1,1 +1,12 @@
+//! maxillo-io: the file formats of maxillo.
+//!
+//! - [`deck`]: Abaqus/CalculiX `.inp` input decks, read into a [`maxillo_fem::model::Model`].
+//! - [`vtu`]: VTK XML unstructured grids (`.vtu`) and time-series indexes (`.pvd`) for
+//!   ParaView.
+//! - [`csv`]: nodal displacement tables, and CalculiX's `.dat` displacement output.
+//! - [`atomic`]: whole-or-nothing file writes, used by every writer here.
 
+pub mod atomic;
+pub mod csv;
+pub mod deck;
+pub mod vtu;

@@ -1,0 +1,423 @@
+//! From text to keyword blocks: comments and blank lines dropped, `*INCLUDE` expanded,
+//! keyword lines split into a keyword and its parameters, data lines into fields.
+
+use std::cell::Cell;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
+
+use super::error::DeckError;
+
+/// Includes nested deeper than this are taken for a cycle.
+const MAX_INCLUDE_DEPTH: usize = 16;
+
+/// Where a line came from: index into the deck's file list, the path, the 1-based line.
+#[derive(Clone, Debug)]
+pub(crate) struct Loc {
+    pub file_index: usize,
+    pub file: Rc<Path>,
+    pub line: usize,
+}
+
+impl Loc {
+    pub fn path(&self) -> PathBuf {
+        self.file.to_path_buf()
+    }
+}
+
+impl std::fmt::Display for Loc {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}:{}", self.file.display(), self.line)
+    }
+}
+
+/// One significant line of the deck, includes expanded.
+#[derive(Debug)]
+pub(crate) struct RawLine {
+    pub loc: Loc,
+    pub text: String,
+}
+
+impl RawLine {
+    fn is_keyword(&self) -> bool {
+        self.text.starts_with('*')
+    }
+}
+
+/// Reads `text` (the content of `path`) and every file it includes, in order.
+///
+/// # Errors
+/// [`DeckError::MissingInclude`] for an include that cannot be read, [`DeckError::Invalid`]
+/// for includes nested too deep, [`DeckError::MissingParameter`] for `*INCLUDE` without
+/// `INPUT=`.
+pub(crate) fn expand(
+    path: &Path,
+    text: &str,
+    files: &mut Vec<PathBuf>,
+) -> Result<Vec<RawLine>, DeckError> {
+    let mut out = Vec::new();
+    expand_into(path, text, files, 0, &mut out)?;
+    Ok(out)
+}
+
+fn expand_into(
+    path: &Path,
+    text: &str,
+    files: &mut Vec<PathBuf>,
+    depth: usize,
+    out: &mut Vec<RawLine>,
+) -> Result<(), DeckError> {
+    let file_index = files.len();
+    files.push(path.to_path_buf());
+    let file: Rc<Path> = Rc::from(path);
+    for (n, raw) in text.lines().enumerate() {
+        let trimmed = raw.trim();
+        if trimmed.is_empty() || trimmed.starts_with("**") {
+            continue;
+        }
+        let loc = Loc {
+            file_index,
+            file: file.clone(),
+            line: n + 1,
+        };
+        let line = RawLine {
+            loc,
+            text: trimmed.to_string(),
+        };
+        if line.is_keyword() {
+            let (keyword, params) = split_keyword(&line.text);
+            if keyword == "INCLUDE" {
+                include(&line, &params, files, depth, out)?;
+                continue;
+            }
+        }
+        out.push(line);
+    }
+    Ok(())
+}
+
+fn include(
+    line: &RawLine,
+    params: &[Param],
+    files: &mut Vec<PathBuf>,
+    depth: usize,
+    out: &mut Vec<RawLine>,
+) -> Result<(), DeckError> {
+    let loc = &line.loc;
+    let input = params
+        .iter()
+        .find(|p| p.key == "INPUT")
+        .and_then(|p| p.value.clone())
+        .filter(|v| !v.is_empty())
+        .ok_or_else(|| DeckError::MissingParameter {
+            file: loc.path(),
+            line: loc.line,
+            keyword: "*INCLUDE".into(),
+            parameter: "INPUT",
+        })?;
+    if depth >= MAX_INCLUDE_DEPTH {
+        return Err(DeckError::Invalid {
+            file: loc.path(),
+            line: loc.line,
+            what: format!("*INCLUDE, INPUT={input}"),
+            expected: format!(
+                "includes nested at most {MAX_INCLUDE_DEPTH} deep (does a file include itself?)"
+            ),
+        });
+    }
+    let target = loc
+        .file
+        .parent()
+        .map_or_else(|| PathBuf::from(&input), |dir| dir.join(&input));
+    let bytes = fs::read(&target).map_err(|source| DeckError::MissingInclude {
+        file: loc.path(),
+        line: loc.line,
+        include: target.clone(),
+        source,
+    })?;
+    let text = String::from_utf8_lossy(&bytes);
+    expand_into(&target, &text, files, depth + 1, out)
+}
+
+/// A keyword parameter: `KEY=VALUE` or a bare `FLAG` (value `None`). Keys are upper case.
+#[derive(Debug)]
+pub(crate) struct Param {
+    pub key: String,
+    pub value: Option<String>,
+    used: Cell<bool>,
+}
+
+/// Splits `*KEY WORD, A=1, FLAG` into `("KEY WORD", [A=1, FLAG])`.
+fn split_keyword(text: &str) -> (String, Vec<Param>) {
+    let body = text.trim_start_matches('*');
+    let mut parts = body.split(',');
+    let keyword = normalize(parts.next().unwrap_or(""));
+    let params = parts
+        .filter(|p| !p.trim().is_empty())
+        .map(|p| {
+            let (key, value) = match p.split_once('=') {
+                Some((k, v)) => (k, Some(v.trim().trim_matches('"').trim().to_string())),
+                None => (p, None),
+            };
+            Param {
+                key: normalize(key),
+                value,
+                used: Cell::new(false),
+            }
+        })
+        .collect();
+    (keyword, params)
+}
+
+/// Upper case, inner whitespace collapsed to one space.
+fn normalize(s: &str) -> String {
+    s.split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ")
+        .to_ascii_uppercase()
+}
+
+/// A data line split at commas; a trailing comma (continuation) is dropped and noted.
+#[derive(Debug)]
+pub(crate) struct DataLine {
+    pub loc: Loc,
+    pub text: String,
+    pub fields: Vec<String>,
+    /// The line ended with a comma: its record continues on the next line.
+    pub continued: bool,
+}
+
+impl DataLine {
+    fn new(raw: RawLine) -> Self {
+        let mut fields: Vec<String> = raw.text.split(',').map(|f| f.trim().to_string()).collect();
+        let continued = fields.len() > 1 && fields.last().is_some_and(|f| f.is_empty());
+        if continued {
+            fields.pop();
+        }
+        DataLine {
+            loc: raw.loc,
+            text: raw.text,
+            fields,
+            continued,
+        }
+    }
+
+    /// Field `i` (0-based), `None` when absent or empty.
+    pub fn get(&self, i: usize) -> Option<&str> {
+        self.fields
+            .get(i)
+            .map(String::as_str)
+            .filter(|f| !f.is_empty())
+    }
+
+    pub fn bad_field(&self, i: usize, expected: &'static str) -> DeckError {
+        bad_field(&self.loc, i, self.fields.get(i).map_or("", String::as_str), expected)
+    }
+
+    /// Field `i` as a finite number.
+    pub fn f64(&self, i: usize, expected: &'static str) -> Result<f64, DeckError> {
+        self.get(i)
+            .and_then(parse_f64)
+            .ok_or_else(|| self.bad_field(i, expected))
+    }
+
+    /// Field `i` as a finite number, or `default` when absent or empty.
+    pub fn f64_or(&self, i: usize, default: f64, expected: &'static str) -> Result<f64, DeckError> {
+        match self.get(i) {
+            None => Ok(default),
+            Some(_) => self.f64(i, expected),
+        }
+    }
+
+    /// Field `i` as a positive integer label.
+    pub fn label(&self, i: usize, expected: &'static str) -> Result<u64, DeckError> {
+        self.get(i)
+            .and_then(parse_label)
+            .ok_or_else(|| self.bad_field(i, expected))
+    }
+}
+
+pub(crate) fn bad_field(loc: &Loc, i: usize, value: &str, expected: &'static str) -> DeckError {
+    DeckError::BadField {
+        file: loc.path(),
+        line: loc.line,
+        field: i + 1,
+        value: value.to_string(),
+        expected,
+    }
+}
+
+/// A finite number in Abaqus syntax (`1.5`, `2.`, `.5`, `1e3`, `1.0D0`).
+pub(crate) fn parse_f64(s: &str) -> Option<f64> {
+    let v: f64 = if s.contains(['d', 'D']) {
+        s.replace(['d', 'D'], "e").parse().ok()?
+    } else {
+        s.parse().ok()?
+    };
+    v.is_finite().then_some(v)
+}
+
+/// A positive integer (node and element labels, set members).
+pub(crate) fn parse_label(s: &str) -> Option<u64> {
+    s.parse::<u64>().ok().filter(|&v| v > 0)
+}
+
+/// A keyword line with its data lines.
+#[derive(Debug)]
+pub(crate) struct Block {
+    /// Upper case, without the star: `SOLID SECTION`.
+    pub keyword: String,
+    pub loc: Loc,
+    params: Vec<Param>,
+    pub data: Vec<DataLine>,
+    /// Nothing follows this block: missing data means a truncated file.
+    pub at_end: bool,
+}
+
+impl Block {
+    /// `*SOLID SECTION`, for messages.
+    pub fn name(&self) -> String {
+        format!("*{}", self.keyword)
+    }
+
+    /// The value of `KEY=VALUE` (`Some("")` for a bare flag).
+    pub fn value(&self, key: &str) -> Option<&str> {
+        let p = self.params.iter().find(|p| p.key == key)?;
+        p.used.set(true);
+        Some(p.value.as_deref().unwrap_or(""))
+    }
+
+    /// True when the flag or parameter `key` is present.
+    pub fn flag(&self, key: &str) -> bool {
+        self.value(key).is_some()
+    }
+
+    /// The value of a required parameter.
+    ///
+    /// # Errors
+    /// [`DeckError::MissingParameter`] when absent or empty.
+    pub fn require(&self, key: &'static str) -> Result<&str, DeckError> {
+        self.value(key)
+            .filter(|v| !v.is_empty())
+            .ok_or_else(|| DeckError::MissingParameter {
+                file: self.loc.path(),
+                line: self.loc.line,
+                keyword: self.name(),
+                parameter: key,
+            })
+    }
+
+    /// A required set/material/orientation name, upper case.
+    pub fn require_name(&self, key: &'static str) -> Result<String, DeckError> {
+        self.require(key).map(str::to_ascii_uppercase)
+    }
+
+    pub fn bad_param(&self, key: &str, value: &str, expected: &'static str) -> DeckError {
+        DeckError::BadParameter {
+            file: self.loc.path(),
+            line: self.loc.line,
+            keyword: self.name(),
+            parameter: key.to_string(),
+            value: value.to_string(),
+            expected,
+        }
+    }
+
+    /// The data lines, which must not be empty.
+    ///
+    /// # Errors
+    /// [`DeckError::MissingData`] when there are none.
+    pub fn require_data(&self, expected: &'static str) -> Result<&[DataLine], DeckError> {
+        if self.data.is_empty() {
+            Err(DeckError::MissingData {
+                file: self.loc.path(),
+                line: self.loc.line,
+                keyword: self.name(),
+                expected,
+                at_end: self.at_end,
+            })
+        } else {
+            Ok(&self.data)
+        }
+    }
+
+    /// Parameters no handler asked for, as `KEY` or `KEY=VALUE`.
+    pub fn unused_params(&self) -> Vec<String> {
+        self.params
+            .iter()
+            .filter(|p| !p.used.get())
+            .map(|p| match &p.value {
+                Some(v) => format!("{}={v}", p.key),
+                None => p.key.clone(),
+            })
+            .collect()
+    }
+
+    pub fn unsupported(&self, note: impl Into<String>) -> DeckError {
+        DeckError::Unsupported {
+            file: self.loc.path(),
+            line: self.loc.line,
+            keyword: self.name(),
+            note: note.into(),
+        }
+    }
+
+    pub fn misplaced(&self, expected: &'static str) -> DeckError {
+        DeckError::Misplaced {
+            file: self.loc.path(),
+            line: self.loc.line,
+            keyword: self.name(),
+            expected,
+        }
+    }
+}
+
+/// Groups lines into blocks, one per keyword line.
+pub(crate) struct Blocks {
+    lines: std::iter::Peekable<std::vec::IntoIter<RawLine>>,
+}
+
+impl Blocks {
+    pub fn new(lines: Vec<RawLine>) -> Self {
+        Blocks {
+            lines: lines.into_iter().peekable(),
+        }
+    }
+}
+
+impl Iterator for Blocks {
+    type Item = Result<Block, DeckError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let first = self.lines.next()?;
+        if !first.is_keyword() {
+            return Some(Err(DeckError::Misplaced {
+                file: first.loc.path(),
+                line: first.loc.line,
+                keyword: format!("data line {:?}", first.text),
+                expected: "a keyword line (starting with *) must come first",
+            }));
+        }
+        let mut text = first.text;
+        // A keyword line ending in a comma continues on the next line, when that line holds
+        // parameters (a data line never has `=`).
+        while text.ends_with(',') {
+            match self.lines.next_if(|l| !l.is_keyword() && l.text.contains('=')) {
+                Some(next) => text.push_str(&next.text),
+                None => break,
+            }
+        }
+        let (keyword, params) = split_keyword(&text);
+        let mut data = Vec::new();
+        while let Some(line) = self.lines.next_if(|l| !l.is_keyword()) {
+            data.push(DataLine::new(line));
+        }
+        Some(Ok(Block {
+            keyword,
+            loc: first.loc,
+            params,
+            data,
+            at_end: self.lines.peek().is_none(),
+        }))
+    }
+}
