@@ -1,6 +1,6 @@
 //! Nodes and elements.
 
-use crate::element::ElementType;
+use crate::element::{faces, ElementType};
 
 /// One element: its type, its nodes (0-based indices into [`Mesh::coords`]) and its label.
 #[derive(Clone, Debug, PartialEq)]
@@ -57,5 +57,28 @@ impl Mesh {
     /// their own maps; this is for tests and small tools).
     pub fn node_by_label(&self, label: u64) -> Option<usize> {
         self.node_labels.iter().position(|&l| l == label)
+    }
+
+    /// Element faces (element index, 0-based face) whose every node satisfies `pred`; e.g.
+    /// the faces on a boundary plane.
+    pub fn faces_where(&self, pred: impl Fn([f64; 3]) -> bool) -> Vec<(usize, usize)> {
+        let mut out = Vec::new();
+        for (e, el) in self.elements.iter().enumerate() {
+            for f in 0..faces::face_count(el.kind.shape) {
+                if let Some(local) = faces::face_nodes(el.kind.shape, f) {
+                    if local.iter().all(|&a| pred(self.coords[el.nodes[a]])) {
+                        out.push((e, f));
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Nodes whose position satisfies `pred`.
+    pub fn nodes_where(&self, pred: impl Fn([f64; 3]) -> bool) -> Vec<usize> {
+        (0..self.coords.len())
+            .filter(|&n| pred(self.coords[n]))
+            .collect()
     }
 }

@@ -464,6 +464,22 @@ pub fn pressure_load(
     p: f64,
     thickness: f64,
 ) -> Option<Vec<f64>> {
+    surface_load_with(kind, coords, face, thickness, |_, n| {
+        [-p * n[0], -p * n[1], -p * n[2]]
+    })
+}
+
+/// Consistent nodal forces (ndof) of a traction `t(x, n)` (force per unit area, given the
+/// point and the unit outward normal) on face `face` (0-based, Abaqus numbering), integrated
+/// exactly for polynomial tractions up to the face's own degree. Plane elements multiply by
+/// the thickness. Returns `None` for a face the shape does not have.
+pub fn surface_load_with(
+    kind: ElementType,
+    coords: &[[f64; 3]],
+    face: usize,
+    thickness: f64,
+    traction: impl Fn([f64; 3], [f64; 3]) -> [f64; 3],
+) -> Option<Vec<f64>> {
     let shape = kind.shape;
     let local = faces::face_nodes(shape, face)?;
     let fshape = faces::face_shape(shape, face)?;
@@ -477,12 +493,12 @@ pub fn pressure_load(
         }
     }
     let (surf, rule): (Shape, Vec<Point>) = match fshape {
-        faces::FaceShape::Line2 => (Shape::Quad4, quadrature::gauss_box(2, 1)),
-        faces::FaceShape::Line3 => (Shape::Quad8, quadrature::gauss_box(3, 1)),
-        faces::FaceShape::Tri3 => (Shape::Tri3, quadrature::triangle(3)),
+        faces::FaceShape::Line2 => (Shape::Quad4, quadrature::gauss_box(3, 1)),
+        faces::FaceShape::Line3 => (Shape::Quad8, quadrature::gauss_box(4, 1)),
+        faces::FaceShape::Tri3 => (Shape::Tri3, quadrature::triangle(7)),
         faces::FaceShape::Tri6 => (Shape::Tri6, quadrature::triangle(7)),
-        faces::FaceShape::Quad4 => (Shape::Quad4, quadrature::gauss_box(2, 2)),
-        faces::FaceShape::Quad8 => (Shape::Quad8, quadrature::gauss_box(3, 2)),
+        faces::FaceShape::Quad4 => (Shape::Quad4, quadrature::gauss_box(3, 2)),
+        faces::FaceShape::Quad8 => (Shape::Quad8, quadrature::gauss_box(4, 2)),
     };
     for q in rule {
         let (n, dn) = match fshape {
@@ -511,7 +527,7 @@ pub fn pressure_load(
             t2 += pv * dn[a][1];
             x += pv * n[a];
         }
-        // Area-weighted normal.
+        // Area-weighted normal, turned outward.
         let mut nrm = if shape.dim() == 2 {
             Vector3::new(t1[1], -t1[0], 0.0) * thickness
         } else {
@@ -520,9 +536,15 @@ pub fn pressure_load(
         if nrm.dot(&(x - Vector3::from(centroid))) < 0.0 {
             nrm = -nrm;
         }
+        let da = nrm.norm();
+        if da == 0.0 {
+            continue;
+        }
+        let unit = nrm / da;
+        let t = traction([x[0], x[1], x[2]], [unit[0], unit[1], unit[2]]);
         for (a, &li) in local.iter().enumerate() {
             for k in 0..dpn {
-                f[li * dpn + k] -= p * n[a] * nrm[k] * q.weight;
+                f[li * dpn + k] += t[k] * n[a] * da * q.weight;
             }
         }
     }
