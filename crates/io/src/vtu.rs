@@ -1,0 +1,259 @@
+//! VTK XML unstructured grids (`.vtu`, ASCII) and `.pvd` time-series indexes, for ParaView.
+//!
+//! Every maxillo element maps to the VTK cell of the same shape. Abaqus and VTK number the
+//! nodes of these cells the same way (corners first with the same orientation, then the
+//! mid-edge nodes: for Hex20 the 4 bottom edges, the 4 top edges, the 4 vertical edges; for
+//! Wedge15 the 3 bottom, 3 top and 3 vertical edges), so connectivity is written as is;
+//! [`vtk_node_order`] states it and the tests check it geometrically.
+
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+
+use maxillo_fem::element::Shape;
+use maxillo_fem::mesh::Mesh;
+use thiserror::Error;
+
+use crate::atomic;
+
+/// Values attached to the points or cells of a grid, one entry per point or cell.
+#[derive(Clone, Copy, Debug)]
+pub enum Values<'a> {
+    Scalars(&'a [f64]),
+    Vectors(&'a [[f64; 3]]),
+    /// Symmetric tensors in maxillo's Voigt order `[11, 22, 33, 12, 13, 23]` (tensor
+    /// components, not engineering shear); written as full 9-component tensors.
+    SymTensors(&'a [[f64; 6]]),
+    /// Integer ids (set, material, label).
+    Integers(&'a [i64]),
+}
+
+impl Values<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Values::Scalars(v) => v.len(),
+            Values::Vectors(v) => v.len(),
+            Values::SymTensors(v) => v.len(),
+            Values::Integers(v) => v.len(),
+        }
+    }
+}
+
+/// A failed VTU/PVD write.
+#[derive(Debug, Error)]
+pub enum VtuError {
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: io::Error,
+    },
+    #[error("data array {name:?} has {found} values, expected {expected} (one per {per})")]
+    Length {
+        name: String,
+        found: usize,
+        expected: usize,
+        per: &'static str,
+    },
+}
+
+/// The VTK cell type id of a shape.
+pub fn vtk_cell_type(shape: Shape) -> u8 {
+    match shape {
+        Shape::Tri3 => 5,
+        Shape::Tri6 => 22,
+        Shape::Quad4 => 9,
+        Shape::Quad8 => 23,
+        Shape::Tet4 => 10,
+        Shape::Tet10 => 24,
+        Shape::Wedge6 => 13,
+        Shape::Wedge15 => 26,
+        Shape::Hex8 => 12,
+        Shape::Hex20 => 25,
+    }
+}
+
+/// VTK node `i` of a cell is Abaqus node `vtk_node_order(shape)[i]` (0-based). The
+/// orderings coincide for every maxillo shape, so this is the identity.
+pub fn vtk_node_order(shape: Shape) -> Vec<usize> {
+    (0..shape.nodes()).collect()
+}
+
+/// Writes `mesh` with point and cell data to `path` as an ASCII `.vtu`, whole or not at
+/// all. Arrays `node_label` (points) and `element_label` (cells) with the deck's labels
+/// are always written first. 2D meshes are written with z = 0.
+///
+/// # Errors
+/// [`VtuError::Length`] when an array does not have one value per point or per cell;
+/// [`VtuError::Io`].
+pub fn write_vtu(
+    path: &Path,
+    mesh: &Mesh,
+    point_data: &[(&str, Values)],
+    cell_data: &[(&str, Values)],
+) -> Result<(), VtuError> {
+    let (np, nc) = (mesh.num_nodes(), mesh.elements.len());
+    for (arrays, expected, per) in [(point_data, np, "point"), (cell_data, nc, "cell")] {
+        for (name, v) in arrays {
+            if v.len() != expected {
+                return Err(VtuError::Length {
+                    name: name.to_string(),
+                    found: v.len(),
+                    expected,
+                    per,
+                });
+            }
+        }
+    }
+    atomic::write_with(path, |w| write_grid(w, mesh, point_data, cell_data)).map_err(|source| {
+        VtuError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    })
+}
+
+fn write_grid(
+    w: &mut dyn Write,
+    mesh: &Mesh,
+    point_data: &[(&str, Values)],
+    cell_data: &[(&str, Values)],
+) -> io::Result<()> {
+    let flat = mesh.dim() == 2;
+    writeln!(w, r#"<?xml version="1.0"?>"#)?;
+    writeln!(
+        w,
+        r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64">"#
+    )?;
+    writeln!(w, "<UnstructuredGrid>")?;
+    writeln!(
+        w,
+        r#"<Piece NumberOfPoints="{}" NumberOfCells="{}">"#,
+        mesh.num_nodes(),
+        mesh.elements.len()
+    )?;
+    writeln!(w, "<Points>")?;
+    let points: Vec<[f64; 3]> = mesh
+        .coords
+        .iter()
+        .map(|&[x, y, z]| [x, y, if flat { 0.0 } else { z }])
+        .collect();
+    write_array(w, "Points", Values::Vectors(&points))?;
+    writeln!(w, "</Points>")?;
+    writeln!(w, "<Cells>")?;
+    writeln!(
+        w,
+        r#"<DataArray type="Int64" Name="connectivity" format="ascii">"#
+    )?;
+    for e in &mesh.elements {
+        let ids: Vec<String> = vtk_node_order(e.kind.shape)
+            .iter()
+            .map(|&i| e.nodes[i].to_string())
+            .collect();
+        writeln!(w, "{}", ids.join(" "))?;
+    }
+    writeln!(w, "</DataArray>")?;
+    writeln!(w, r#"<DataArray type="Int64" Name="offsets" format="ascii">"#)?;
+    let mut offset = 0;
+    for e in &mesh.elements {
+        offset += e.nodes.len();
+        writeln!(w, "{offset}")?;
+    }
+    writeln!(w, "</DataArray>")?;
+    writeln!(w, r#"<DataArray type="UInt8" Name="types" format="ascii">"#)?;
+    for e in &mesh.elements {
+        writeln!(w, "{}", vtk_cell_type(e.kind.shape))?;
+    }
+    writeln!(w, "</DataArray>")?;
+    writeln!(w, "</Cells>")?;
+    let node_labels: Vec<i64> = mesh.node_labels.iter().map(|&l| l as i64).collect();
+    let element_labels: Vec<i64> = mesh.elements.iter().map(|e| e.label as i64).collect();
+    writeln!(w, "<PointData>")?;
+    write_array(w, "node_label", Values::Integers(&node_labels))?;
+    for (name, v) in point_data {
+        write_array(w, name, *v)?;
+    }
+    writeln!(w, "</PointData>")?;
+    writeln!(w, "<CellData>")?;
+    write_array(w, "element_label", Values::Integers(&element_labels))?;
+    for (name, v) in cell_data {
+        write_array(w, name, *v)?;
+    }
+    writeln!(w, "</CellData>")?;
+    writeln!(w, "</Piece>")?;
+    writeln!(w, "</UnstructuredGrid>")?;
+    writeln!(w, "</VTKFile>")
+}
+
+fn write_array(w: &mut dyn Write, name: &str, values: Values) -> io::Result<()> {
+    let (ty, components) = match values {
+        Values::Scalars(_) => ("Float64", 1),
+        Values::Vectors(_) => ("Float64", 3),
+        Values::SymTensors(_) => ("Float64", 9),
+        Values::Integers(_) => ("Int64", 1),
+    };
+    writeln!(
+        w,
+        r#"<DataArray type="{ty}" Name="{}" NumberOfComponents="{components}" format="ascii">"#,
+        escape(name)
+    )?;
+    match values {
+        Values::Scalars(v) => {
+            for x in v {
+                writeln!(w, "{x:e}")?;
+            }
+        }
+        Values::Vectors(v) => {
+            for [x, y, z] in v {
+                writeln!(w, "{x:e} {y:e} {z:e}")?;
+            }
+        }
+        Values::SymTensors(v) => {
+            for &[t11, t22, t33, t12, t13, t23] in v {
+                writeln!(
+                    w,
+                    "{t11:e} {t12:e} {t13:e} {t12:e} {t22:e} {t23:e} {t13:e} {t23:e} {t33:e}"
+                )?;
+            }
+        }
+        Values::Integers(v) => {
+            for x in v {
+                writeln!(w, "{x}")?;
+            }
+        }
+    }
+    writeln!(w, "</DataArray>")
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('"', "&quot;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// Writes a ParaView time-series index: one `(time, file)` per entry, `file` as it should
+/// appear in the index (normally relative to the `.pvd`'s folder). Written whole or not at
+/// all.
+///
+/// # Errors
+/// [`VtuError::Io`].
+pub fn write_pvd(path: &Path, entries: &[(f64, &str)]) -> Result<(), VtuError> {
+    atomic::write_with(path, |w| {
+        writeln!(w, r#"<?xml version="1.0"?>"#)?;
+        writeln!(w, r#"<VTKFile type="Collection" version="1.0" byte_order="LittleEndian">"#)?;
+        writeln!(w, "<Collection>")?;
+        for (time, file) in entries {
+            writeln!(
+                w,
+                r#"<DataSet timestep="{time:e}" group="" part="0" file="{}"/>"#,
+                escape(file)
+            )?;
+        }
+        writeln!(w, "</Collection>")?;
+        writeln!(w, "</VTKFile>")
+    })
+    .map_err(|source| VtuError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
