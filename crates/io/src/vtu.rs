@@ -152,7 +152,10 @@ fn write_grid(
         writeln!(w, "{}", ids.join(" "))?;
     }
     writeln!(w, "</DataArray>")?;
-    writeln!(w, r#"<DataArray type="Int64" Name="offsets" format="ascii">"#)?;
+    writeln!(
+        w,
+        r#"<DataArray type="Int64" Name="offsets" format="ascii">"#
+    )?;
     let mut offset = 0;
     for e in &mesh.elements {
         offset += e.nodes.len();
@@ -240,7 +243,10 @@ fn escape(s: &str) -> String {
 pub fn write_pvd(path: &Path, entries: &[(f64, &str)]) -> Result<(), VtuError> {
     atomic::write_with(path, |w| {
         writeln!(w, r#"<?xml version="1.0"?>"#)?;
-        writeln!(w, r#"<VTKFile type="Collection" version="1.0" byte_order="LittleEndian">"#)?;
+        writeln!(
+            w,
+            r#"<VTKFile type="Collection" version="1.0" byte_order="LittleEndian">"#
+        )?;
         writeln!(w, "<Collection>")?;
         for (time, file) in entries {
             writeln!(

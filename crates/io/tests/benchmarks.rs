@@ -17,7 +17,11 @@ const CASES: &[&str] = &[
 ];
 
 fn decks() -> PathBuf {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../benchmarks/decks")).to_path_buf()
+    Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../benchmarks/decks"
+    ))
+    .to_path_buf()
 }
 
 fn description(case: &str) -> serde_json::Value {
@@ -31,7 +35,11 @@ fn every_benchmark_deck_matches_its_description() {
         let d = deck::read(&decks().join(format!("{case}.inp"))).unwrap();
         let json = description(case);
         let m = &d.model;
-        assert_eq!(m.mesh.num_nodes() as u64, json["nodes"].as_u64().unwrap(), "{case}");
+        assert_eq!(
+            m.mesh.num_nodes() as u64,
+            json["nodes"].as_u64().unwrap(),
+            "{case}"
+        );
         assert_eq!(m.mesh.dim() as u64, json["dim"].as_u64().unwrap(), "{case}");
         let mut counts = BTreeMap::new();
         for e in &m.mesh.elements {
@@ -53,7 +61,10 @@ fn every_benchmark_deck_matches_its_description() {
         );
         // The probe node is where the description says.
         let probe = &json["probe"];
-        let node = m.mesh.node_by_label(probe["node"].as_u64().unwrap()).unwrap();
+        let node = m
+            .mesh
+            .node_by_label(probe["node"].as_u64().unwrap())
+            .unwrap();
         for (k, x) in probe["at"].as_array().unwrap().iter().enumerate() {
             assert!((m.mesh.coords[node][k] - x.as_f64().unwrap()).abs() < 1e-9);
         }
@@ -92,7 +103,10 @@ fn benchmark_details() {
     let p = &d.model.steps[0].pressures;
     assert!(!p.is_empty());
     assert!(p.iter().all(|f| f.face == 2 && f.magnitude == 1.0));
-    assert_eq!(d.element_location(0).unwrap(), format!("{}:2205", decks().join("tet10_block.inp").display()));
+    assert_eq!(
+        d.element_location(0).unwrap(),
+        format!("{}:2205", decks().join("tet10_block.inp").display())
+    );
 }
 
 /// Runs CalculiX on a benchmark deck where it is installed: the `.dat` reader gives the
@@ -106,14 +120,21 @@ fn ccx_dat_output_matches_committed_answers() {
     let _ = status;
     let dir = tempfile::tempdir().unwrap();
     for case in ["cook_membrane_ps_16", "square_block_seed_E6k_nu049"] {
-        std::fs::copy(decks().join(format!("{case}.inp")), dir.path().join(format!("{case}.inp")))
-            .unwrap();
+        std::fs::copy(
+            decks().join(format!("{case}.inp")),
+            dir.path().join(format!("{case}.inp")),
+        )
+        .unwrap();
         let out = std::process::Command::new("ccx")
             .arg(case)
             .current_dir(dir.path())
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stdout)
+        );
         let blocks = read_ccx_dat(&dir.path().join(format!("{case}.dat"))).unwrap();
         assert_eq!(blocks.len(), 1);
         assert_eq!(blocks[0].set, "NALL");

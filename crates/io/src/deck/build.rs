@@ -176,7 +176,11 @@ fn resolve_members(
     for m in members {
         match m {
             Member::Label(label, loc) => {
-                out.push(*index.get(label).ok_or_else(|| undefined(loc, what, label))?);
+                out.push(
+                    *index
+                        .get(label)
+                        .ok_or_else(|| undefined(loc, what, label))?,
+                );
             }
             Member::Range { first, last, step } => {
                 let count = (last - first) / step + 1;
@@ -263,21 +267,20 @@ impl Builder {
     fn mesh(&self) -> Result<Mesh, DeckError> {
         let mut elements = Vec::with_capacity(self.elements.len());
         for e in &self.elements {
-            let nodes = e
-                .nodes
-                .iter()
-                .map(|n| {
-                    self.node_index
-                        .get(n)
-                        .copied()
-                        .ok_or_else(|| DeckError::UndefinedElementNode {
-                            file: e.loc.path(),
-                            line: e.loc.line,
-                            element: e.label,
-                            node: *n,
+            let nodes =
+                e.nodes
+                    .iter()
+                    .map(|n| {
+                        self.node_index.get(n).copied().ok_or_else(|| {
+                            DeckError::UndefinedElementNode {
+                                file: e.loc.path(),
+                                line: e.loc.line,
+                                element: e.label,
+                                node: *n,
+                            }
                         })
-                })
-                .collect::<Result<Vec<_>, _>>()?;
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
             elements.push(Element {
                 kind: e.kind,
                 nodes,
@@ -490,7 +493,9 @@ impl Closed {
         loc: &Loc,
     ) -> Result<Vec<usize>, DeckError> {
         match target {
-            Target::Label(l) => Ok(vec![*index.get(l).ok_or_else(|| undefined(loc, "node", l))?]),
+            Target::Label(l) => Ok(vec![*index
+                .get(l)
+                .ok_or_else(|| undefined(loc, "node", l))?]),
             Target::Set(name) => self
                 .node_sets
                 .get(name)
@@ -561,14 +566,17 @@ impl Axes<'_> {
                 name,
                 loc,
             } => {
-                let o = table.get(&e).or(default.as_ref()).ok_or_else(|| DeckError::Invalid {
-                    file: loc.path(),
-                    line: loc.line,
-                    what: format!("distribution {name}"),
-                    expected: format!(
-                        "an entry for element {label} or a default line (empty label)"
-                    ),
-                })?;
+                let o = table
+                    .get(&e)
+                    .or(default.as_ref())
+                    .ok_or_else(|| DeckError::Invalid {
+                        file: loc.path(),
+                        line: loc.line,
+                        what: format!("distribution {name}"),
+                        expected: format!(
+                            "an entry for element {label} or a default line (empty label)"
+                        ),
+                    })?;
                 Ok(Some(match rotation {
                     Some((axis, angle)) => rotate(o, *axis, *angle),
                     None => *o,

@@ -53,7 +53,7 @@ const KEYWORDS: &[(&str, Scope, Handler)] = &[
     ("DLOAD", Scope::History, dload),
     ("STEP", Scope::Any, step),
     ("STATIC", Scope::History, r#static),
-    ("END STEP", Scope::History, end_step),
+    ("END STEP", Scope::Any, end_step),
 ];
 
 /// Keywords accepted and ignored because they do not change the answer (output requests);
@@ -102,8 +102,11 @@ pub(crate) fn dispatch(b: &mut Builder, block: &Block) -> Result<(), DeckError> 
     }
     handler(b, block)?;
     for p in block.unused_params() {
-        b.ignored
-            .push(format!("{}: {}: parameter {p} ignored", block.loc, block.name()));
+        b.ignored.push(format!(
+            "{}: {}: parameter {p} ignored",
+            block.loc,
+            block.name()
+        ));
     }
     Ok(())
 }
@@ -296,7 +299,9 @@ fn set_members(
             }
             match Target::parse(field) {
                 Target::Label(l) => out.push(Member::Label(l, line.loc.clone())),
-                Target::Set(_) if field.starts_with(|c: char| c.is_ascii_digit() || "+-.".contains(c)) => {
+                Target::Set(_)
+                    if field.starts_with(|c: char| c.is_ascii_digit() || "+-.".contains(c)) =>
+                {
                     return Err(line.bad_field(k, "a label (a positive integer) or a set name"));
                 }
                 Target::Set(name) if name == this => {}
@@ -411,15 +416,18 @@ fn elastic(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
         "ANISO" | "ANISOTROPIC" | "LAMINA" | "TRACTION" | "SHEAR" | "COUPLED TRACTION" => {
             return Err(block.unsupported(format!("TYPE={kind}")));
         }
-        _ => {
-            return Err(block.bad_param(
-                "TYPE",
-                &kind,
-                "ISO, ENGINEERING CONSTANTS or ORTHO",
-            ))
-        }
+        _ => return Err(block.bad_param("TYPE", &kind, "ISO, ENGINEERING CONSTANTS or ORTHO")),
     };
     let material = &mut b.materials[m];
+    if material.elastic.is_some() {
+        return Err(DeckError::Duplicate {
+            file: block.loc.path(),
+            line: block.loc.line,
+            what: "*ELASTIC of material",
+            label: material.name.clone(),
+            first: b.material_locs[m].to_string(),
+        });
+    }
     law.validate(&material.name)
         .map_err(|source| DeckError::Material {
             file: block.loc.path(),
@@ -527,7 +535,12 @@ fn orientation(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
                     let bb = [v[3] - v[6], v[4] - v[7], v[5] - v[8]];
                     Orientation::rectangular(a, bb).ok_or_else(|| invalid_axes(&first.loc, what))?
                 }
-                _ => return Err(field_count(first, "6: a1, a2, a3, b1, b2, b3 (or 9 with an origin)")),
+                _ => {
+                    return Err(field_count(
+                        first,
+                        "6: a1, a2, a3, b1, b2, b3 (or 9 with an origin)",
+                    ))
+                }
             };
             OrientationDef::Fixed(match rotation {
                 Some((axis, angle)) => rotate(&o, axis, angle),
@@ -568,7 +581,9 @@ fn distribution(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
         default: None,
         entries: Vec::new(),
     };
-    let data = block.require_data("lines: element or element set (empty for the default), a1, a2, a3, b1, b2, b3")?;
+    let data = block.require_data(
+        "lines: element or element set (empty for the default), a1, a2, a3, b1, b2, b3",
+    )?;
     for line in data {
         if line.fields.len() != 7 {
             return Err(field_count(line, "7: element, a1, a2, a3, b1, b2, b3"));
@@ -643,7 +658,10 @@ fn target(line: &DataLine, expected: &'static str) -> Result<Target, DeckError> 
 fn boundary_line(line: &DataLine) -> Result<(Target, Vec<usize>, f64), DeckError> {
     let target = target(line, "a node or node set")?;
     if line.fields.len() > 4 {
-        return Err(field_count(line, "at most 4: node, first dof, last dof, value"));
+        return Err(field_count(
+            line,
+            "at most 4: node, first dof, last dof, value",
+        ));
     }
     let named = match line.get(1).map(str::to_ascii_uppercase).as_deref() {
         Some("ENCASTRE" | "PINNED") => Some(vec![1, 2, 3]),
@@ -671,7 +689,10 @@ fn boundary_line(line: &DataLine) -> Result<(Target, Vec<usize>, f64), DeckError
 }
 
 fn boundary(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
-    refuse(block, &["AMPLITUDE", "FIXED", "USER", "SUBMODEL", "LOAD CASE"])?;
+    refuse(
+        block,
+        &["AMPLITUDE", "FIXED", "USER", "SUBMODEL", "LOAD CASE"],
+    )?;
     if let Some(t) = block.value("TYPE") {
         if !t.eq_ignore_ascii_case("DISPLACEMENT") {
             return Err(block.unsupported(format!("TYPE={t}")));
@@ -872,7 +893,10 @@ fn r#static(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
     };
     if let Some(line) = block.data.first() {
         if line.fields.len() > 4 {
-            return Err(field_count(line, "at most 4: initial, total, minimum, maximum"));
+            return Err(field_count(
+                line,
+                "at most 4: initial, total, minimum, maximum",
+            ));
         }
         let expected = "a positive time increment";
         let fields = [

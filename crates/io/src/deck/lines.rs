@@ -211,7 +211,12 @@ impl DataLine {
     }
 
     pub fn bad_field(&self, i: usize, expected: &'static str) -> DeckError {
-        bad_field(&self.loc, i, self.fields.get(i).map_or("", String::as_str), expected)
+        bad_field(
+            &self.loc,
+            i,
+            self.fields.get(i).map_or("", String::as_str),
+            expected,
+        )
     }
 
     /// Field `i` as a finite number.
@@ -402,7 +407,10 @@ impl Iterator for Blocks {
         // A keyword line ending in a comma continues on the next line, when that line holds
         // parameters (a data line never has `=`).
         while text.ends_with(',') {
-            match self.lines.next_if(|l| !l.is_keyword() && l.text.contains('=')) {
+            match self
+                .lines
+                .next_if(|l| !l.is_keyword() && l.text.contains('='))
+            {
                 Some(next) => text.push_str(&next.text),
                 None => break,
             }
