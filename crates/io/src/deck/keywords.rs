@@ -815,7 +815,7 @@ fn dload(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
         }
         let Some(face) = kind
             .strip_prefix('P')
-            .and_then(|n| parse_label(n))
+            .and_then(parse_label)
             .map(|n| n as usize)
         else {
             return Err(DeckError::Unsupported {
