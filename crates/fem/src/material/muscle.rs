@@ -247,20 +247,24 @@ impl MuscleParameters {
     /// Payan et al.'s face muscle in MPa: the matrix is neo-Hookean with
     /// `E = 6.2 kPa`, `nu = 0.49` (`C10 = 1.040e-3`, `C01 = 0`, `D1 = 19.35`), no passive
     /// fibre (`k1 = k2 = 0`: the paper's muscles are isotropic at rest), activation
-    /// stiffening to the paper's 110 kPa (`k_act = 0.1038`), and no active contraction
-    /// stress (`sigma_max = 0`, `lambda_opt = 1`): the paper drives muscles by forces along
-    /// the fibres. Set `sigma_max` (for example 0.3 MPa, Blemker et al. 2005) to make
-    /// activation contract the muscle itself.
+    /// stiffening such that the small-strain fibre modulus is the paper's 110 kPa at full
+    /// activation (`k_act = 0.1185`, see [`TransverselyIsotropicMuscle`]), and no active
+    /// contraction stress (`sigma_max = 0`, `lambda_opt = 1`): the paper drives muscles by
+    /// forces along the fibres. Set `sigma_max` (for example 0.3 MPa, Blemker et al. 2005)
+    /// to make activation contract the muscle itself.
     pub fn face() -> Self {
         let nu = PAYAN_POISSON;
         let e = PAYAN_E_REST;
+        let mu = e / (2.0 * (1.0 + nu));
+        // 1/E_fibre = 1/E - k / (3 mu (3 mu + k)), solved for k at E_fibre = E_max.
+        let q = 1.0 / e - 1.0 / PAYAN_E_MAX;
         MuscleParameters {
-            c10: e / (4.0 * (1.0 + nu)),
+            c10: mu / 2.0,
             c01: 0.0,
             d1: 6.0 * (1.0 - 2.0 * nu) / e,
             k1: 0.0,
             k2: 0.0,
-            active_stiffness: PAYAN_E_MAX - PAYAN_E_REST,
+            active_stiffness: 9.0 * mu * mu * q / (1.0 - 3.0 * mu * q),
             sigma_max: 0.0,
             optimal_stretch: 1.0,
         }
@@ -335,10 +339,16 @@ impl MuscleParameters {
 ///          0                      otherwise
 /// ```
 ///
-/// It is continuous but has kinks at 0.6 and 1.4, where the tangent jumps. At small
-/// strain and near incompressibility the fibre's Young's modulus is
-/// `6 (C10 + C01) + 4 k1 [tension] + a k_act`, so [`MuscleParameters::face`] reproduces
-/// [`LinearMuscle`]'s `E_fibre` from 6.2 kPa at rest to 110 kPa at full activation.
+/// It is continuous but has kinks at 0.6 and 1.4, where the tangent jumps.
+///
+/// Linearised at `C = I` (with `sigma_max = 0`) the law is isotropic, with Young's modulus
+/// `E` and shear modulus `mu = 2 (C10 + C01)`, plus `k dev(a0 ⊗ a0) ⊗ dev(a0 ⊗ a0)` with
+/// `k = a k_act` (+ `4 k1` in fibre tension), so the small-strain fibre modulus is
+/// `1 / E_fibre = 1 / E - k / (3 mu (3 mu + k))`, which tends to `3 mu + k` as the matrix
+/// becomes incompressible, and across the fibre `1 / E_ortho = 1 / E - k / (12 mu (3 mu
+/// + k))` (between `E` and `4/3 E`). [`MuscleParameters::face`] thus has Payan et al.'s
+/// 6.2 kPa at rest and 110 kPa at full activation along the fibre, within 8 % of
+/// [`LinearMuscle`]'s linear rise in between.
 /// Everything but `U(J)` is isochoric, so the split of [`Hyperelastic`] is exact.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TransverselyIsotropicMuscle {
