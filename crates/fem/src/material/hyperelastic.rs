@@ -30,7 +30,7 @@ mod isotropic;
 pub(crate) use invariants::{evaluate, Derivatives, Kinematics};
 pub use isotropic::{MooneyRivlin, NeoHooke};
 
-use nalgebra::{Matrix3, Matrix6};
+use nalgebra::{Matrix3, Matrix6, Vector6};
 
 use super::{MaterialError, VOIGT};
 use crate::material::muscle::TransverselyIsotropicMuscle;
@@ -172,8 +172,8 @@ pub fn voigt_sym_product(a: &Matrix3<f64>) -> Matrix6<f64> {
 
 /// A symmetric tensor as a Voigt 6-vector of tensor components (stress-like, no factor 2):
 /// `[A11, A22, A33, A12, A13, A23]`.
-pub fn to_voigt(a: &Matrix3<f64>) -> nalgebra::Vector6<f64> {
-    nalgebra::Vector6::from_fn(|r, _| {
+pub fn to_voigt(a: &Matrix3<f64>) -> Vector6<f64> {
+    Vector6::from_fn(|r, _| {
         let (i, j) = VOIGT[r];
         a[(i, j)]
     })
@@ -190,8 +190,11 @@ pub(crate) fn inverse_spd(c: &Matrix3<f64>) -> Matrix3<f64> {
 /// One of the hyperelastic laws, for storing in a material without a trait object.
 #[derive(Clone, Debug, PartialEq)]
 pub enum HyperelasticLaw {
+    /// `*HYPERELASTIC, NEO HOOKE`.
     NeoHooke(NeoHooke),
+    /// `*HYPERELASTIC, MOONEY-RIVLIN`.
     MooneyRivlin(MooneyRivlin),
+    /// The activated, transversely isotropic muscle.
     Muscle(TransverselyIsotropicMuscle),
 }
 

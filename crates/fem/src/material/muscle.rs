@@ -80,8 +80,8 @@ pub fn fibre_orientation(material: &str, fibre: [f64; 3]) -> Result<Orientation,
 /// make the fully activated tissue 16 times more compressible than at rest), and `G23`
 /// so that the law stays isotropic in the 2-3 plane (the transverse axes of
 /// [`Orientation::from_fibre`] are arbitrary). The compliance is positive definite for
-/// every activation when `e_max >= e_rest` and `0 <= nu < 0.5`. Nu's follow Abaqus:
-/// `nu_ij` is the contraction along `j` under stress along `i`.
+/// every activation when `e_max >= e_rest` and `0 <= nu < 0.5`. Poisson's ratios follow
+/// Abaqus: `nu_ij` is the contraction along `j` under stress along `i`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LinearMuscle {
     activation: f64,
