@@ -1,0 +1,233 @@
+//! A small software renderer for surface pictures: orthographic projection, z-buffer,
+//! Lambert shading with a headlight, optional per-vertex scalar colour map, PNG output.
+//!
+//! Views are named in patient terms (DICOM LPS, the face looking toward -y): [`View::Front`]
+//! looks at the face (the patient's left on the picture's right), [`View::Profile`] at the
+//! patient's right side (the face toward the picture's right).
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+pub use image::RgbImage;
+
+/// Where the camera looks from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum View {
+    /// From in front of the face (camera at -y looking +y, z up).
+    Front,
+    /// From the patient's right (camera at -x looking +x, z up).
+    Profile,
+    /// Any direction: `forward` is the viewing direction, `up` the picture's up.
+    Custom { forward: [f64; 3], up: [f64; 3] },
+}
+
+impl View {
+    fn frame(self) -> ([f64; 3], [f64; 3], [f64; 3]) {
+        let (f, u) = match self {
+            View::Front => ([0.0, 1.0, 0.0], [0.0, 0.0, 1.0]),
+            View::Profile => ([1.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+            View::Custom { forward, up } => (forward, up),
+        };
+        let f = normalize(f);
+        let r = normalize(cross(f, u));
+        let u = cross(r, f);
+        (f, r, u)
+    }
+}
+
+/// Renders a triangle surface (`vertices` in mm, `triangles` as index triples).
+///
+/// With `vertex_scalars` (one per vertex), colours follow a blue-white-red map over the
+/// scalars' range; without, the surface is light grey. The mesh is scaled to fill the
+/// picture with a 5% margin; `size` is (width, height) in pixels. Empty meshes give a
+/// white picture.
+pub fn render(
+    vertices: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    vertex_scalars: Option<&[f64]>,
+    view: View,
+    size: (u32, u32),
+) -> RgbImage {
+    let (w, h) = (size.0.max(1), size.1.max(1));
+    let mut img = RgbImage::from_pixel(w, h, image::Rgb([255, 255, 255]));
+    if vertices.is_empty() || triangles.is_empty() {
+        return img;
+    }
+    let (fwd, right, up) = view.frame();
+    let proj: Vec<[f64; 3]> = vertices
+        .iter()
+        .map(|&p| [dot(p, right), dot(p, up), dot(p, fwd)])
+        .collect();
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in &proj {
+        for a in 0..2 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+    }
+    let span = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-9);
+    let s = 0.9 * (w.min(h) as f64) / span;
+    let (cx, cy) = (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]));
+    let screen: Vec<[f64; 3]> = proj
+        .iter()
+        .map(|p| {
+            [
+                0.5 * w as f64 + (p[0] - cx) * s,
+                0.5 * h as f64 - (p[1] - cy) * s,
+                p[2],
+            ]
+        })
+        .collect();
+    let normals = vertex_normals(vertices, triangles);
+    let colour = |v: usize| -> [f64; 3] {
+        match vertex_scalars {
+            Some(sc) if sc.len() == vertices.len() => {
+                let (mn, mx) = sc
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                        (a.min(x), b.max(x))
+                    });
+                colour_map(if mx > mn {
+                    (sc[v] - mn) / (mx - mn)
+                } else {
+                    0.5
+                })
+            }
+            _ => [0.85, 0.85, 0.82],
+        }
+    };
+    let colours: Vec<[f64; 3]> = (0..vertices.len()).map(colour).collect();
+    let mut depth = vec![f64::INFINITY; (w * h) as usize];
+    for t in triangles {
+        let [a, b, c] = t.map(|i| i as usize);
+        let (pa, pb, pc) = (screen[a], screen[b], screen[c]);
+        let area = (pb[0] - pa[0]) * (pc[1] - pa[1]) - (pb[1] - pa[1]) * (pc[0] - pa[0]);
+        if area.abs() < 1e-12 {
+            continue;
+        }
+        let x0 = pa[0].min(pb[0]).min(pc[0]).floor().max(0.0) as u32;
+        let x1 = (pa[0].max(pb[0]).max(pc[0]).ceil() as i64).min(w as i64 - 1);
+        let y0 = pa[1].min(pb[1]).min(pc[1]).floor().max(0.0) as u32;
+        let y1 = (pa[1].max(pb[1]).max(pc[1]).ceil() as i64).min(h as i64 - 1);
+        if x1 < 0 || y1 < 0 {
+            continue;
+        }
+        for y in y0..=y1 as u32 {
+            for x in x0..=x1 as u32 {
+                let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
+                let wa = ((pb[0] - px) * (pc[1] - py) - (pb[1] - py) * (pc[0] - px)) / area;
+                let wb = ((pc[0] - px) * (pa[1] - py) - (pc[1] - py) * (pa[0] - px)) / area;
+                let wc = 1.0 - wa - wb;
+                if wa < 0.0 || wb < 0.0 || wc < 0.0 {
+                    continue;
+                }
+                let z = wa * pa[2] + wb * pb[2] + wc * pc[2];
+                let l = (y * w + x) as usize;
+                if z >= depth[l] {
+                    continue;
+                }
+                depth[l] = z;
+                let n = normalize(add3(
+                    add3(scale(normals[a], wa), scale(normals[b], wb)),
+                    scale(normals[c], wc),
+                ));
+                let lambert = dot(n, fwd).abs();
+                let shade = 0.18 + 0.82 * lambert;
+                let col = add3(
+                    add3(scale(colours[a], wa), scale(colours[b], wb)),
+                    scale(colours[c], wc),
+                );
+                img.put_pixel(
+                    x,
+                    y,
+                    image::Rgb(col.map(|k| (255.0 * (k * shade).clamp(0.0, 1.0)).round() as u8)),
+                );
+            }
+        }
+    }
+    img
+}
+
+/// Encodes `img` as PNG and writes it whole or not at all.
+///
+/// # Errors
+/// When encoding fails or the file cannot be written.
+pub fn save_png(img: &RgbImage, path: &Path) -> Result<()> {
+    let mut bytes = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut bytes)
+        .write_image(
+            img.as_raw(),
+            img.width(),
+            img.height(),
+            image::ColorType::Rgb8,
+        )
+        .with_context(|| format!("cannot encode {}", path.display()))?;
+    crate::output::write_bytes(path, &bytes)
+}
+
+use image::ImageEncoder;
+
+/// Blue (0) - white (0.5) - red (1).
+fn colour_map(t: f64) -> [f64; 3] {
+    let t = t.clamp(0.0, 1.0);
+    if t < 0.5 {
+        let u = t / 0.5;
+        [0.23 + 0.77 * u, 0.30 + 0.70 * u, 0.75 + 0.25 * u]
+    } else {
+        let u = (t - 0.5) / 0.5;
+        [1.0 - 0.3 * u, 1.0 - 0.98 * u, 1.0 - 0.85 * u]
+    }
+}
+
+fn vertex_normals(v: &[[f64; 3]], tris: &[[u32; 3]]) -> Vec<[f64; 3]> {
+    let mut n = vec![[0.0; 3]; v.len()];
+    for t in tris {
+        let [a, b, c] = t.map(|i| v[i as usize]);
+        let f = cross(sub(b, a), sub(c, a));
+        for &i in t {
+            n[i as usize] = add3(n[i as usize], f);
+        }
+    }
+    n.into_iter().map(normalize).collect()
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn add3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn normalize(a: [f64; 3]) -> [f64; 3] {
+    let n = dot(a, a).sqrt();
+    if n > 0.0 {
+        scale(a, 1.0 / n)
+    } else {
+        [0.0, 0.0, 1.0]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_triangle_is_drawn_and_shaded() {
+        let v = [[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [0.0, 0.0, 10.0]];
+        let img = render(&v, &[[0, 1, 2]], None, View::Front, (64, 64));
+        let grey = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
+        assert!(grey > 64 * 64 / 4, "{grey} pixels drawn");
+    }
+}
