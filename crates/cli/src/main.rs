@@ -8,6 +8,7 @@ mod ct;
 mod demo;
 mod example;
 mod output;
+mod render;
 mod solve;
 
 use std::process::ExitCode;
