@@ -14,9 +14,9 @@ pub fn model_with(mesh: Mesh, law: LinearElastic, orientation: Option<Orientatio
         heading: String::new(),
         mesh,
         materials: vec![Material {
-            name: "M".into(),
             elastic: Some(law),
             density: Some(1.0),
+            ..Material::new("M")
         }],
         sections: vec![
             ElementSection {

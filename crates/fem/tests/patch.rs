@@ -132,3 +132,37 @@ fn every_element_passes_the_patch_test_rotated_orthotropic() {
         patch(name, law, Some(o));
     }
 }
+
+/// Mass matrices: total mass rho V in each direction, consistent and lumped, lumped
+/// diagonal and positive, for every shape.
+#[test]
+fn mass_matrices_carry_the_total_mass() {
+    use maxillo_fem::element::mass::{mass, MassKind};
+    use maxillo_fem::element::stiffness::volume;
+    for name in ALL {
+        let mesh = distorted_block(name, 1, 0.0);
+        let k = kind(name);
+        let dpn = k.dofs_per_node();
+        for e in 0..mesh.elements.len() {
+            let c = mesh.element_coords(e);
+            let v = volume(k.shape, &c, 1.0).unwrap();
+            for how in [MassKind::Consistent, MassKind::Lumped] {
+                let m = mass(k, &c, 2.5, 1.0, how).unwrap();
+                let total: f64 = (0..m.nrows())
+                    .step_by(dpn)
+                    .map(|i| (0..m.ncols()).step_by(dpn).map(|j| m[(i, j)]).sum::<f64>())
+                    .sum();
+                assert!(
+                    (total - 2.5 * v).abs() < 1e-12 * v.max(1.0),
+                    "{name} {how:?}: {total} vs {}",
+                    2.5 * v
+                );
+                if how == MassKind::Lumped {
+                    for i in 0..m.nrows() {
+                        assert!(m[(i, i)] > 0.0, "{name}: lumped mass {i} = {}", m[(i, i)]);
+                    }
+                }
+            }
+        }
+    }
+}

@@ -5,6 +5,7 @@
 //! displacement, incompatible modes `I`, or mixed/hybrid `H`).
 
 pub mod faces;
+pub mod mass;
 pub mod shape;
 pub mod stiffness;
 

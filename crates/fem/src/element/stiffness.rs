@@ -84,7 +84,7 @@ pub fn point_geometry(
         .flat_map(|p| p.iter())
         .fold(0.0f64, |m, v| m.max(v.abs()))
         .max(1e-300);
-    if !(detj > 1e-14 * scale.powi(dim as i32)) {
+    if detj.is_nan() || detj <= 1e-14 * scale.powi(dim as i32) {
         return Err(ElementError::NonPositiveJacobian {
             det: detj,
             location: format!("natural point ({:.4}, {:.4}, {:.4})", xi[0], xi[1], xi[2]),
@@ -343,10 +343,10 @@ fn stiffness_with(
     let mut kaa = DMatrix::zeros(ni, ni);
     for q in quadrature::stiffness_rule(kind.shape) {
         let (b, g, pg) = op.at(q.xi, q.weight)?;
-        let db = &d * &b * pg.dv;
+        let db = d * &b * pg.dv;
         kuu += b.transpose() * &db;
         if ni > 0 {
-            let dg = &d * &g * pg.dv;
+            let dg = d * &g * pg.dv;
             kua += b.transpose() * &dg;
             kaa += g.transpose() * &dg;
         }

@@ -263,13 +263,26 @@ impl Orientation {
     }
 }
 
+/// Rayleigh damping `C = alpha M + beta K` (`*DAMPING, ALPHA=, BETA=`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Rayleigh {
+    /// Mass-proportional coefficient, 1/time.
+    pub alpha: f64,
+    /// Stiffness-proportional coefficient, time.
+    pub beta: f64,
+}
+
 /// A named material.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
     pub name: String,
+    /// Small-strain law (`*ELASTIC`).
     pub elastic: Option<LinearElastic>,
+    /// Finite-strain law (`*HYPERELASTIC`, or a muscle).
+    pub hyperelastic: Option<hyperelastic::HyperelasticLaw>,
     /// Mass density (`*DENSITY`), in the model's units.
     pub density: Option<f64>,
+    pub damping: Option<Rayleigh>,
 }
 
 impl Material {
@@ -277,7 +290,9 @@ impl Material {
         Material {
             name: name.to_string(),
             elastic: None,
+            hyperelastic: None,
             density: None,
+            damping: None,
         }
     }
 
@@ -289,9 +304,8 @@ impl Material {
         let law = LinearElastic::Isotropic { young, poisson };
         law.validate(name)?;
         Ok(Material {
-            name: name.to_string(),
             elastic: Some(law),
-            density: None,
+            ..Material::new(name)
         })
     }
 }
