@@ -20,7 +20,19 @@ impl Quadric {
     fn plane(n: [f64; 3], d: f64, w: f64) -> Quadric {
         let [a, b, c] = n;
         Quadric(
-            [a * a, a * b, a * c, a * d, b * b, b * c, b * d, c * c, c * d, d * d].map(|x| x * w),
+            [
+                a * a,
+                a * b,
+                a * c,
+                a * d,
+                b * b,
+                b * c,
+                b * d,
+                c * c,
+                c * d,
+                d * d,
+            ]
+            .map(|x| x * w),
         )
     }
     fn add(&self, o: &Quadric) -> Quadric {
@@ -33,7 +45,10 @@ impl Quadric {
     fn eval(&self, p: [f64; 3]) -> f64 {
         let q = &self.0;
         let [x, y, z] = p;
-        q[0] * x * x + 2.0 * q[1] * x * y + 2.0 * q[2] * x * z + 2.0 * q[3] * x
+        q[0] * x * x
+            + 2.0 * q[1] * x * y
+            + 2.0 * q[2] * x * z
+            + 2.0 * q[3] * x
             + q[4] * y * y
             + 2.0 * q[5] * y * z
             + 2.0 * q[6] * y
@@ -180,7 +195,13 @@ pub fn decimate(mesh: &TriMesh, target: usize) -> TriMesh {
         }
         let opposite: Vec<u32> = shared
             .iter()
-            .map(|&t| tris[t as usize].iter().copied().find(|&w| w != u && w != v).unwrap_or(u))
+            .map(|&t| {
+                tris[t as usize]
+                    .iter()
+                    .copied()
+                    .find(|&w| w != u && w != v)
+                    .unwrap_or(u)
+            })
             .collect();
         if !(common.contains(&opposite[0]) && common.contains(&opposite[1])) {
             continue;

@@ -136,7 +136,13 @@ fn text(obj: &Obj, tag: Tag) -> Option<String> {
         .map(|s| s.trim().trim_end_matches('\0').to_string())
 }
 
-fn floats(obj: &Obj, path: &Path, tag: Tag, name: &str, n: usize) -> Result<Vec<f64>, ImagingError> {
+fn floats(
+    obj: &Obj,
+    path: &Path,
+    tag: Tag,
+    name: &str,
+    n: usize,
+) -> Result<Vec<f64>, ImagingError> {
     let missing = || ImagingError::Dicom {
         path: path.to_path_buf(),
         reason: format!("missing or malformed {name} (expected {n} numbers)"),
@@ -172,7 +178,11 @@ fn read_slice(path: &Path) -> Result<Slice, ImagingError> {
         path: path.to_path_buf(),
         reason: format!("cannot parse DICOM file: {e}"),
     })?;
-    let ts = obj.meta().transfer_syntax().trim_end_matches('\0').to_string();
+    let ts = obj
+        .meta()
+        .transfer_syntax()
+        .trim_end_matches('\0')
+        .to_string();
     let big_endian = ts == EXPLICIT_VR_BE;
     if ts != EXPLICIT_VR_LE && ts != IMPLICIT_VR_LE && !big_endian {
         return Err(ImagingError::Unsupported {
@@ -183,13 +193,30 @@ fn read_slice(path: &Path) -> Result<Slice, ImagingError> {
             ),
         });
     }
-    let position = floats(&obj, path, tags::IMAGE_POSITION_PATIENT, "ImagePositionPatient", 3)?;
-    let iop = floats(&obj, path, tags::IMAGE_ORIENTATION_PATIENT, "ImageOrientationPatient", 6)?;
+    let position = floats(
+        &obj,
+        path,
+        tags::IMAGE_POSITION_PATIENT,
+        "ImagePositionPatient",
+        3,
+    )?;
+    let iop = floats(
+        &obj,
+        path,
+        tags::IMAGE_ORIENTATION_PATIENT,
+        "ImageOrientationPatient",
+        6,
+    )?;
     let ps = floats(&obj, path, tags::PIXEL_SPACING, "PixelSpacing", 2)?;
     let rows = uint(&obj, path, tags::ROWS, "Rows")?;
     let cols = uint(&obj, path, tags::COLUMNS, "Columns")?;
     let bits = uint(&obj, path, tags::BITS_ALLOCATED, "BitsAllocated")?;
-    let signed = uint(&obj, path, tags::PIXEL_REPRESENTATION, "PixelRepresentation")? == 1;
+    let signed = uint(
+        &obj,
+        path,
+        tags::PIXEL_REPRESENTATION,
+        "PixelRepresentation",
+    )? == 1;
     let spp = uint(&obj, path, tags::SAMPLES_PER_PIXEL, "SamplesPerPixel").unwrap_or(1);
     let frames = text(&obj, tags::NUMBER_OF_FRAMES)
         .and_then(|s| s.parse::<usize>().ok())
@@ -211,7 +238,10 @@ fn read_slice(path: &Path) -> Result<Slice, ImagingError> {
         .unwrap_or(0.0);
     let row_dir = [iop[0], iop[1], iop[2]];
     let col_dir = [iop[3], iop[4], iop[5]];
-    if (norm(row_dir) - 1.0).abs() > 1e-3 || (norm(col_dir) - 1.0).abs() > 1e-3 || dot(row_dir, col_dir).abs() > 1e-3 {
+    if (norm(row_dir) - 1.0).abs() > 1e-3
+        || (norm(col_dir) - 1.0).abs() > 1e-3
+        || dot(row_dir, col_dir).abs() > 1e-3
+    {
         return Err(ImagingError::Dicom {
             path: path.to_path_buf(),
             reason: format!("ImageOrientationPatient {iop:?} is not two orthogonal unit vectors"),
@@ -223,10 +253,12 @@ fn read_slice(path: &Path) -> Result<Slice, ImagingError> {
             reason: format!("PixelSpacing {ps:?}; expected two positive values in mm"),
         });
     }
-    let pixel = obj.element(tags::PIXEL_DATA).map_err(|_| ImagingError::Dicom {
-        path: path.to_path_buf(),
-        reason: "no PixelData".into(),
-    })?;
+    let pixel = obj
+        .element(tags::PIXEL_DATA)
+        .map_err(|_| ImagingError::Dicom {
+            path: path.to_path_buf(),
+            reason: "no PixelData".into(),
+        })?;
     let n = rows * cols;
     let bad_len = |found: usize| ImagingError::Dicom {
         path: path.to_path_buf(),
@@ -241,7 +273,11 @@ fn read_slice(path: &Path) -> Result<Slice, ImagingError> {
             b.chunks_exact(2)
                 .take(n)
                 .map(|c| {
-                    let raw = if big_endian { [c[1], c[0]] } else { [c[0], c[1]] };
+                    let raw = if big_endian {
+                        [c[1], c[0]]
+                    } else {
+                        [c[0], c[1]]
+                    };
                     let v = if signed {
                         i16::from_le_bytes(raw) as f64
                     } else {
@@ -312,8 +348,13 @@ fn assemble(dir: &Path, mut slices: Vec<Slice>) -> Result<Volume, ImagingError> 
         reason,
     };
     let first = &slices[0];
-    let (row_dir, col_dir, spacing, rows, cols) =
-        (first.row_dir, first.col_dir, first.spacing, first.rows, first.cols);
+    let (row_dir, col_dir, spacing, rows, cols) = (
+        first.row_dir,
+        first.col_dir,
+        first.spacing,
+        first.rows,
+        first.cols,
+    );
     for s in &slices[1..] {
         let same_dir = (0..3).all(|a| {
             (s.row_dir[a] - row_dir[a]).abs() < 1e-4 && (s.col_dir[a] - col_dir[a]).abs() < 1e-4
@@ -355,9 +396,8 @@ fn assemble(dir: &Path, mut slices: Vec<Slice>) -> Result<Volume, ImagingError> 
             .windows(2)
             .map(|w| dot(w[1].position, normal) - dot(w[0].position, normal))
             .collect();
-        let mut sorted = gaps.clone();
-        sorted.sort_by(f64::total_cmp);
-        let median = sorted[sorted.len() / 2];
+        // The smallest gap is the slice spacing: gaps from missing slices are larger.
+        let spacing_k = gaps.iter().copied().filter(|g| *g >= 1e-3).fold(f64::INFINITY, f64::min);
         for (i, &g) in gaps.iter().enumerate() {
             let (a, b) = (&slices[i], &slices[i + 1]);
             if g < 1e-3 {
@@ -368,19 +408,19 @@ fn assemble(dir: &Path, mut slices: Vec<Slice>) -> Result<Volume, ImagingError> 
                     b.path.display()
                 )));
             }
-            let tol = 0.01 * median + 1e-3;
-            if (g - median).abs() > tol {
-                let missing = (g / median).round() as i64 - 1;
+            let tol = 0.01 * spacing_k + 1e-3;
+            if (g - spacing_k).abs() > tol {
+                let missing = (g / spacing_k).round() as i64 - 1;
                 return Err(irregular(if missing >= 1 {
                     format!(
                         "{missing} slice(s) missing between {} and {} ({g:.3} mm apart, \
-                         expected {median:.3} mm)",
+                         expected {spacing_k:.3} mm)",
                         a.path.display(),
                         b.path.display()
                     )
                 } else {
                     format!(
-                        "slice spacing {g:.3} mm between {} and {}, expected {median:.3} mm \
+                        "slice spacing {g:.3} mm between {} and {}, expected {spacing_k:.3} mm \
                          as elsewhere in the series",
                         a.path.display(),
                         b.path.display()
@@ -483,7 +523,11 @@ pub fn write_series(dir: &Path, vol: &Volume, info: &SeriesInfo) -> Result<(), I
             el(tags::PATIENT_ID, VR::LO, info.patient_id.clone()),
             el(tags::STUDY_INSTANCE_UID, VR::UI, info.study_uid.clone()),
             el(tags::SERIES_INSTANCE_UID, VR::UI, info.series_uid.clone()),
-            el(tags::SERIES_DESCRIPTION, VR::LO, info.series_description.clone()),
+            el(
+                tags::SERIES_DESCRIPTION,
+                VR::LO,
+                info.series_description.clone(),
+            ),
             el(tags::SERIES_NUMBER, VR::IS, "1".into()),
             el(tags::INSTANCE_NUMBER, VR::IS, format!("{}", k + 1)),
             el(tags::IMAGE_POSITION_PATIENT, VR::DS, multi(&pos)),
@@ -497,14 +541,22 @@ pub fn write_series(dir: &Path, vol: &Volume, info: &SeriesInfo) -> Result<(), I
             el(tags::RESCALE_INTERCEPT, VR::DS, "-1024".into()),
             el(tags::RESCALE_SLOPE, VR::DS, "1".into()),
             el(tags::RESCALE_TYPE, VR::LO, "HU".into()),
-            el(tags::PHOTOMETRIC_INTERPRETATION, VR::CS, "MONOCHROME2".into()),
+            el(
+                tags::PHOTOMETRIC_INTERPRETATION,
+                VR::CS,
+                "MONOCHROME2".into(),
+            ),
             DataElement::new(tags::SAMPLES_PER_PIXEL, VR::US, PrimitiveValue::from(1u16)),
             DataElement::new(tags::ROWS, VR::US, PrimitiveValue::from(ny as u16)),
             DataElement::new(tags::COLUMNS, VR::US, PrimitiveValue::from(nx as u16)),
             DataElement::new(tags::BITS_ALLOCATED, VR::US, PrimitiveValue::from(16u16)),
             DataElement::new(tags::BITS_STORED, VR::US, PrimitiveValue::from(16u16)),
             DataElement::new(tags::HIGH_BIT, VR::US, PrimitiveValue::from(15u16)),
-            DataElement::new(tags::PIXEL_REPRESENTATION, VR::US, PrimitiveValue::from(0u16)),
+            DataElement::new(
+                tags::PIXEL_REPRESENTATION,
+                VR::US,
+                PrimitiveValue::from(0u16),
+            ),
             DataElement::new(tags::PIXEL_DATA, VR::OW, PrimitiveValue::U16(pixels.into())),
         ]);
         let file = obj

@@ -16,7 +16,9 @@ pub enum ImagingError {
         source: std::io::Error,
     },
     /// A gzip stream that is truncated or corrupt.
-    #[error("{path}: corrupt or truncated gzip stream ({source}); expected a complete .nii.gz file")]
+    #[error(
+        "{path}: corrupt or truncated gzip stream ({source}); expected a complete .nii.gz file"
+    )]
     Gzip {
         path: PathBuf,
         #[source]
@@ -42,7 +44,9 @@ pub enum ImagingError {
     #[error("{path}: unsupported {what}")]
     Unsupported { path: PathBuf, what: String },
     /// A folder holding no readable DICOM file.
-    #[error("{dir}: no DICOM file found (expected a folder of DICOM CT slices with the DICM preamble)")]
+    #[error(
+        "{dir}: no DICOM file found (expected a folder of DICOM CT slices with the DICM preamble)"
+    )]
     NoDicom { dir: PathBuf },
     /// A DICOM file lacking an attribute or holding a malformed one.
     #[error("{path}: {reason}")]

@@ -113,7 +113,10 @@ fn build_case_table() -> CaseTable {
                 let (pa, pb) = (mid(ea), mid(eb));
                 let along = (0..3).map(|k| (pb[k] - pa[k]) * d[k]).sum::<f64>();
                 let (from, to) = if along > 0.0 { (ea, eb) } else { (eb, ea) };
-                assert!(next[from] == usize::MAX, "case {case}: edge {from} has two successors");
+                assert!(
+                    next[from] == usize::MAX,
+                    "case {case}: edge {from} has two successors"
+                );
                 next[from] = to;
             }
         }
@@ -128,7 +131,10 @@ fn build_case_table() -> CaseTable {
             used[e0] = true;
             let mut e = next[e0];
             while e != e0 {
-                assert!(e != usize::MAX && !used[e], "case {case}: open segment chain");
+                assert!(
+                    e != usize::MAX && !used[e],
+                    "case {case}: open segment chain"
+                );
                 used[e] = true;
                 ring.push(e);
                 e = next[e];
@@ -174,7 +180,12 @@ fn triangulate(
         !fa.iter().any(|f| fb.contains(f))
     };
     // polygon ring[i..=j] (indices into ring), triangulated with base (i, j)
-    fn rec(i: usize, j: usize, ok: &dyn Fn(usize, usize) -> bool, out: &mut Vec<[usize; 3]>) -> bool {
+    fn rec(
+        i: usize,
+        j: usize,
+        ok: &dyn Fn(usize, usize) -> bool,
+        out: &mut Vec<[usize; 3]>,
+    ) -> bool {
         if j - i < 2 {
             return true;
         }
@@ -320,7 +331,11 @@ pub fn marching_cubes(vol: &Volume, iso: f64) -> TriMesh {
     let mut triangles = Vec::with_capacity(outs.iter().map(|o| o.tris.len()).sum());
     for (s, o) in outs.iter().enumerate() {
         triangles.extend(o.tris.iter().map(|t| {
-            let g = [global(s, t[0] as usize), global(s, t[1] as usize), global(s, t[2] as usize)];
+            let g = [
+                global(s, t[0] as usize),
+                global(s, t[1] as usize),
+                global(s, t[2] as usize),
+            ];
             if flip {
                 [g[0], g[2], g[1]]
             } else {

@@ -88,12 +88,7 @@ fn parse(path: &Path, b: &[u8]) -> Result<Volume, ImagingError> {
                 what: "NIfTI-2 header (expected NIfTI-1)".into(),
             })
         }
-        x => {
-            return Err(header_err(
-                path,
-                format!("sizeof_hdr is {x}, expected 348"),
-            ))
-        }
+        x => return Err(header_err(path, format!("sizeof_hdr is {x}, expected 348"))),
     };
     let r = Reader { b, swap };
     let magic = &b[344..348];
@@ -374,8 +369,10 @@ pub fn write(path: &Path, vol: &Volume) -> Result<(), ImagingError> {
 /// The bytes of a single-file NIfTI-1 image of `vol` (int16, RAS sform and qform).
 pub fn encode(vol: &Volume) -> Vec<u8> {
     let mut h = vec![0u8; 352];
-    let put_i16 = |h: &mut Vec<u8>, at: usize, v: i16| h[at..at + 2].copy_from_slice(&v.to_le_bytes());
-    let put_f32 = |h: &mut Vec<u8>, at: usize, v: f32| h[at..at + 4].copy_from_slice(&v.to_le_bytes());
+    let put_i16 =
+        |h: &mut Vec<u8>, at: usize, v: i16| h[at..at + 2].copy_from_slice(&v.to_le_bytes());
+    let put_f32 =
+        |h: &mut Vec<u8>, at: usize, v: f32| h[at..at + 4].copy_from_slice(&v.to_le_bytes());
     h[0..4].copy_from_slice(&348i32.to_le_bytes());
     put_i16(&mut h, 40, 3);
     for a in 0..3 {

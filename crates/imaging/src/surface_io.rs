@@ -43,7 +43,11 @@ impl SurfaceFormat {
 ///
 /// # Errors
 /// The writer's I/O errors.
-pub fn write_surface(w: &mut dyn Write, mesh: &TriMesh, format: SurfaceFormat) -> std::io::Result<()> {
+pub fn write_surface(
+    w: &mut dyn Write,
+    mesh: &TriMesh,
+    format: SurfaceFormat,
+) -> std::io::Result<()> {
     match format {
         SurfaceFormat::Stl => write_stl(w, mesh),
         SurfaceFormat::Ply => write_ply(w, mesh),
@@ -114,7 +118,10 @@ pub fn write_obj(w: &mut dyn Write, mesh: &TriMesh) -> std::io::Result<()> {
 /// VTK XML PolyData, ASCII.
 pub fn write_vtp(w: &mut dyn Write, mesh: &TriMesh) -> std::io::Result<()> {
     writeln!(w, "<?xml version=\"1.0\"?>")?;
-    writeln!(w, "<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">")?;
+    writeln!(
+        w,
+        "<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">"
+    )?;
     writeln!(w, "<PolyData>")?;
     writeln!(
         w,
@@ -122,16 +129,25 @@ pub fn write_vtp(w: &mut dyn Write, mesh: &TriMesh) -> std::io::Result<()> {
         mesh.vertices.len(),
         mesh.triangles.len()
     )?;
-    writeln!(w, "<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">")?;
+    writeln!(
+        w,
+        "<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">"
+    )?;
     for v in &mesh.vertices {
         writeln!(w, "{} {} {}", v[0], v[1], v[2])?;
     }
     writeln!(w, "</DataArray></Points>")?;
-    writeln!(w, "<Polys><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">")?;
+    writeln!(
+        w,
+        "<Polys><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">"
+    )?;
     for t in &mesh.triangles {
         writeln!(w, "{} {} {}", t[0], t[1], t[2])?;
     }
-    writeln!(w, "</DataArray><DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">")?;
+    writeln!(
+        w,
+        "</DataArray><DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">"
+    )?;
     for i in 0..mesh.triangles.len() {
         writeln!(w, "{}", 3 * (i + 1))?;
     }

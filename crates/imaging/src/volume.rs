@@ -16,7 +16,11 @@ pub struct Affine {
 impl Affine {
     /// The identity: voxel index = mm.
     pub const IDENTITY: Affine = Affine {
-        m: [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
+        m: [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+        ],
     };
 
     /// From grid axis directions (unit vectors, columns), spacing (mm) and origin (mm, the

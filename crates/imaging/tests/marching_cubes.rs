@@ -42,7 +42,10 @@ fn sphere_is_closed_and_accurate() {
     assert_closed_manifold(&m);
     assert_eq!(m.euler_characteristic(), 2);
     let (v, a) = (m.volume(), m.area());
-    let (v0, a0) = (4.0 / 3.0 * std::f64::consts::PI * r.powi(3), 4.0 * std::f64::consts::PI * r * r);
+    let (v0, a0) = (
+        4.0 / 3.0 * std::f64::consts::PI * r.powi(3),
+        4.0 * std::f64::consts::PI * r * r,
+    );
     assert!((v / v0 - 1.0).abs() < 0.01, "volume {v} vs {v0}");
     assert!((a / a0 - 1.0).abs() < 0.01, "area {a} vs {a0}");
     let half_diag = 0.5 * h * 3f64.sqrt();
@@ -69,9 +72,20 @@ fn torus_has_genus_one() {
     assert_closed_manifold(&m);
     assert_eq!(m.euler_characteristic(), 0);
     let pi = std::f64::consts::PI;
-    let (v0, a0) = (2.0 * pi * pi * big * small * small, 4.0 * pi * pi * big * small);
-    assert!((m.volume() / v0 - 1.0).abs() < 0.01, "volume {} vs {v0}", m.volume());
-    assert!((m.area() / a0 - 1.0).abs() < 0.01, "area {} vs {a0}", m.area());
+    let (v0, a0) = (
+        2.0 * pi * pi * big * small * small,
+        4.0 * pi * pi * big * small,
+    );
+    assert!(
+        (m.volume() / v0 - 1.0).abs() < 0.01,
+        "volume {} vs {v0}",
+        m.volume()
+    );
+    assert!(
+        (m.area() / a0 - 1.0).abs() < 0.01,
+        "area {} vs {a0}",
+        m.area()
+    );
     let half_diag = 0.5 * h * 3f64.sqrt();
     for p in &m.vertices {
         let q = (p[0] * p[0] + p[1] * p[1]).sqrt() - big;
@@ -133,7 +147,10 @@ fn white_noise_is_closed_manifold() {
 fn output_is_independent_of_thread_count() {
     let vol = sample(70, 0.3, |p| 9.0 - len(p) + 0.5 * (p[0] * 0.7).sin());
     let a = marching_cubes(&vol, 0.0);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
     let b = pool.install(|| marching_cubes(&vol, 0.0));
     assert_eq!(a, b);
 }
