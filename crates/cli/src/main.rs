@@ -8,7 +8,9 @@ mod ct;
 mod demo;
 mod example;
 mod output;
-mod render;
+mod plot;
+mod progress;
+mod results;
 mod solve;
 
 use std::process::ExitCode;

@@ -17,6 +17,7 @@ mod build;
 mod error;
 mod keywords;
 mod lines;
+pub mod write;
 
 use std::path::{Path, PathBuf};
 

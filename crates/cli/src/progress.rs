@@ -1,0 +1,53 @@
+//! Progress display on a terminal (nothing when stderr is redirected).
+
+use std::io::IsTerminal;
+use std::time::Duration;
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// A spinner naming the current phase of a long job.
+pub struct Progress {
+    bar: Option<ProgressBar>,
+}
+
+impl Progress {
+    pub fn new() -> Self {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = ProgressBar::new_spinner();
+            bar.set_style(
+                ProgressStyle::with_template("{spinner} {elapsed:>4} {msg}")
+                    .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+            );
+            bar.enable_steady_tick(Duration::from_millis(120));
+            bar
+        });
+        Progress { bar }
+    }
+
+    /// Names the phase now running.
+    pub fn phase(&self, msg: &str) {
+        if let Some(b) = &self.bar {
+            b.set_message(msg.to_string());
+        }
+    }
+
+    /// A bar of `len` steps for a loop; `None` off a terminal.
+    #[allow(dead_code)]
+    pub fn bar(&self, len: u64, msg: &str) -> Option<ProgressBar> {
+        self.bar.as_ref().map(|_| {
+            let b = ProgressBar::new(len);
+            b.set_style(
+                ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} ({eta})")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
+            b.set_message(msg.to_string());
+            b
+        })
+    }
+
+    pub fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}

@@ -1,0 +1,254 @@
+//! Agreement with CalculiX 2.20 on the same decks: the benchmark decks against their
+//! committed `.ccx.csv` answers, and decks generated here (every element type CalculiX
+//! shares with maxillo, every load and boundary kind, orthotropic material with an
+//! orientation) against `ccx` run on the spot (skipped with a note when `ccx` is absent).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use maxillo_fem::element::ElementType;
+use maxillo_fem::generate;
+use maxillo_fem::material::{LinearElastic, Material, Orientation};
+use maxillo_fem::model::{
+    ElementSection, FacePressure, Gravity, Model, NodalLoad, Prescribed, Step,
+};
+use maxillo_fem::solve::linear::{solve_static, Options};
+use maxillo_io::csv::{self, Displacements};
+use maxillo_io::deck::{self, write::WriteOptions};
+
+fn bench_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../benchmarks/decks")
+}
+
+/// Solves every step of a model and returns the last step's displacements by label.
+fn maxillo_displacements(model: &Model) -> Displacements {
+    let step = model.steps.last().unwrap();
+    let sol = solve_static(model, step, &Options::default()).unwrap();
+    let dpn = sol.dpn;
+    let mut out = Displacements::new();
+    for (i, &l) in model.mesh.node_labels.iter().enumerate() {
+        let mut u = [0.0; 3];
+        u[..dpn].copy_from_slice(&sol.u[i * dpn..(i + 1) * dpn]);
+        out.insert(l, u);
+    }
+    out
+}
+
+/// max |a - b| / max |b| over the nodes of `b` (plane models compare ux, uy).
+fn relative_difference(a: &Displacements, b: &Displacements, dims: usize) -> f64 {
+    let mut scale: f64 = 0.0;
+    let mut diff: f64 = 0.0;
+    for (label, ub) in b {
+        let ua = a
+            .get(label)
+            .unwrap_or_else(|| panic!("node {label} missing"));
+        for k in 0..dims {
+            scale = scale.max(ub[k].abs());
+            diff = diff.max((ua[k] - ub[k]).abs());
+        }
+    }
+    diff / scale
+}
+
+#[test]
+fn benchmark_decks_match_calculix_answers() {
+    for name in [
+        "cantilever_hex",
+        "cook_membrane_ps_16",
+        "layered_slab_hexwedge",
+        "square_block_seed_E6k_nu049",
+        "tet10_block",
+    ] {
+        let d = deck::read(&bench_dir().join(format!("{name}.inp"))).unwrap();
+        let ours = maxillo_displacements(&d.model);
+        let theirs = csv::read_displacements(&bench_dir().join(format!("{name}.ccx.csv"))).unwrap();
+        let rel = relative_difference(&ours, &theirs, d.model.dofs_per_node());
+        println!("{name}: max difference / max displacement = {rel:.2e}");
+        assert!(rel < 1e-6, "{name}: {rel:e}");
+    }
+}
+
+fn ccx_available() -> bool {
+    Command::new("ccx").arg("-v").output().is_ok()
+}
+
+/// Runs ccx on the deck text in a fresh directory and returns the last displacement block.
+fn run_ccx(text: &str, dir: &Path) -> Displacements {
+    std::fs::write(dir.join("job.inp"), text).unwrap();
+    let out = Command::new("ccx")
+        .arg("-i")
+        .arg("job")
+        .current_dir(dir)
+        .env("OMP_NUM_THREADS", "1")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "ccx failed: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let blocks = csv::read_ccx_dat(&dir.join("job.dat")).unwrap();
+    blocks.last().unwrap().values.clone()
+}
+
+/// A distorted block of `kind` with a clamped face, a prescribed displacement, a nodal
+/// force, a face pressure and gravity.
+fn generated_model(
+    kind: ElementType,
+    law: LinearElastic,
+    orientation: Option<Orientation>,
+) -> Model {
+    let dim = kind.shape.dim();
+    let mut mesh = generate::block(kind, [3, 2, 2], [3.0, 2.0, 2.0]);
+    // Sets from the undistorted box, then distort.
+    let clamped = mesh.nodes_where(|p| p[0].abs() < 1e-9);
+    let far = mesh.nodes_where(|p| (p[0] - 3.0).abs() < 1e-9);
+    let top = mesh.faces_where(|p| (p[1] - 2.0).abs() < 1e-9);
+    generate::map_coords(&mut mesh, |p| {
+        let mut q = p;
+        q[0] += 0.1 * p[1] * p[1] - 0.05 * p[2];
+        q[1] += 0.08 * p[0] * (2.0 - p[0] / 3.0);
+        if dim == 3 {
+            q[2] += 0.06 * p[0] * p[1];
+        }
+        q
+    });
+    generate::straighten_edges(&mut mesh);
+    let ne = mesh.elements.len();
+    let mut step = Step::new_static("LOADS");
+    for &n in &clamped {
+        for dof in 0..dim {
+            step.prescribed.push(Prescribed {
+                node: n,
+                dof,
+                value: 0.0,
+            });
+        }
+    }
+    step.prescribed.push(Prescribed {
+        node: far[0],
+        dof: 0,
+        value: 0.01,
+    });
+    step.nodal_loads.push(NodalLoad {
+        node: far[far.len() - 1],
+        dof: 1,
+        value: -0.5,
+    });
+    for (e, f) in top {
+        step.pressures.push(FacePressure {
+            element: e,
+            face: f,
+            magnitude: 0.3,
+        });
+    }
+    let direction = if dim == 3 {
+        [0.0, -0.6, -0.8]
+    } else {
+        [0.0, -1.0, 0.0]
+    };
+    for e in 0..ne {
+        step.gravity.push(Gravity {
+            element: e,
+            magnitude: 9.81,
+            direction,
+        });
+    }
+    Model {
+        heading: format!("generated {kind}"),
+        mesh,
+        materials: vec![Material {
+            elastic: Some(law),
+            density: Some(0.2),
+            ..Material::new("MAT")
+        }],
+        sections: vec![
+            ElementSection {
+                material: 0,
+                orientation,
+                thickness: 1.5
+            };
+            ne
+        ],
+        steps: vec![step],
+        ..Default::default()
+    }
+}
+
+fn compare_generated(name: &str, law: LinearElastic, orientation: Option<Orientation>) -> f64 {
+    let kind = ElementType::from_abaqus(name).unwrap();
+    let model = generated_model(kind, law, orientation);
+    let text = deck::write::to_string(&model, &WriteOptions::default()).unwrap();
+    // Round trip through our own reader: the same model solves to the same answer.
+    let back = deck::parse_str(&text, "generated.inp").unwrap();
+    let ours = maxillo_displacements(&back.model);
+    let direct = maxillo_displacements(&model);
+    assert!(
+        relative_difference(&ours, &direct, kind.dofs_per_node()) < 1e-12,
+        "{name}: round trip changed the answer"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let theirs = run_ccx(&text, dir.path());
+    let rel = relative_difference(&ours, &theirs, kind.dofs_per_node());
+    println!("{name}: max difference / max displacement vs ccx = {rel:.2e}");
+    rel
+}
+
+const SHARED: &[&str] = &[
+    "CPE3", "CPE4", "CPE6", "CPE8", "CPS3", "CPS4", "CPS6", "CPS8", "C3D4", "C3D10", "C3D6",
+    "C3D15", "C3D8", "C3D20", "C3D8I",
+];
+
+#[test]
+fn generated_decks_match_calculix_isotropic() {
+    if !ccx_available() {
+        eprintln!("ccx not installed: skipping the on-the-spot CalculiX comparison");
+        return;
+    }
+    let mut worst: Vec<(String, f64)> = Vec::new();
+    for name in SHARED {
+        worst.push((
+            name.to_string(),
+            compare_generated(
+                name,
+                LinearElastic::Isotropic {
+                    young: 210.0,
+                    poisson: 0.3,
+                },
+                None,
+            ),
+        ));
+    }
+    for (name, rel) in &worst {
+        assert!(*rel < 1e-6, "{name}: {rel:e} vs ccx");
+    }
+}
+
+#[test]
+fn generated_decks_match_calculix_orthotropic_with_orientation() {
+    if !ccx_available() {
+        eprintln!("ccx not installed: skipping the on-the-spot CalculiX comparison");
+        return;
+    }
+    let law = LinearElastic::EngineeringConstants {
+        e: [110.0, 6.2, 8.0],
+        nu12: 0.3,
+        nu13: 0.25,
+        nu23: 0.35,
+        g12: 3.0,
+        g13: 2.5,
+        g23: 2.8,
+    };
+    let mut worst = Vec::new();
+    for name in ["C3D8", "C3D20", "C3D10", "C3D6", "CPE4", "CPS8"] {
+        let o = if name.starts_with("CP") {
+            Orientation::rectangular([1.0, 0.6, 0.0], [-0.6, 1.0, 0.0])
+        } else {
+            Orientation::rectangular([1.0, 0.4, 0.2], [-0.3, 1.0, 0.5])
+        };
+        worst.push((name, compare_generated(name, law, o)));
+    }
+    for (name, rel) in &worst {
+        assert!(*rel < 1e-6, "{name}: {rel:e} vs ccx");
+    }
+}
