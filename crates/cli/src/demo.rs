@@ -1,8 +1,27 @@
 //! `maxillo demo --out DIR`: the whole pipeline on built-in data.
+//!
+//! 1. The paper's Figures 1-2 (`DIR/square-block/`): the soft square on a plane.
+//! 2. A 3D deck (`DIR/slab/`): a two-layer soft-tissue slab of hexahedra and wedges
+//!    (E = 15 and 6.2 kPa, nu = 0.49) indented by 1 mm, written as an Abaqus deck and solved
+//!    through `maxillo solve` exactly as a user's deck would be.
+//!
+//! Every part writes its own summary.json; `DIR/summary.json` collects the headline numbers.
 
 use std::path::PathBuf;
+use std::time::Instant;
 
-use anyhow::{bail, Result};
+use anyhow::Result;
+use maxillo_fem::element::ElementType;
+use maxillo_fem::generate;
+use maxillo_fem::material::Material;
+use maxillo_fem::mesh::Mesh;
+use maxillo_fem::model::{ElementSection, Model, Prescribed, Step};
+use maxillo_io::deck::write::{self, WriteOptions};
+use serde_json::json;
+
+use crate::example::{self, SquareBlockArgs};
+use crate::output;
+use crate::solve;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -11,6 +30,115 @@ pub struct Args {
     pub out: PathBuf,
 }
 
+/// The two-layer slab: 40 x 40 mm, 10 mm of C3D8 (E = 15 kPa) under 5 mm of C3D6 wedges
+/// (E = 6.2 kPa), bottom fixed, the top within 8 mm of the centre pushed down 1 mm.
+pub fn slab_model() -> Result<Model> {
+    let hex = ElementType::from_abaqus("C3D8").expect("C3D8 is a maxillo element");
+    let wedge = ElementType::from_abaqus("C3D6").expect("C3D6 is a maxillo element");
+    let lower = generate::block(hex, [16, 16, 4], [40.0, 40.0, 10.0]);
+    // Wedges with their triangles in the y-z plane, extruded along x, so the wedge faces on
+    // the interface are quadrilaterals conforming with the hexahedra below.
+    let mut upper = generate::block(wedge, [16, 2, 16], [40.0, 5.0, 40.0]);
+    generate::map_coords(&mut upper, |p| [p[2], p[0], p[1] + 10.0]);
+    let mesh = merge(&lower, &upper);
+    let n_lower = lower.elements.len();
+    let ne = mesh.elements.len();
+    let mut sections = vec![ElementSection { material: 0, orientation: None, thickness: 1.0 }; ne];
+    for s in sections.iter_mut().skip(n_lower) {
+        s.material = 1;
+    }
+    let mut step = Step::new_static("INDENT");
+    for n in mesh.nodes_where(|p| p[2].abs() < 1e-9) {
+        for dof in 0..3 {
+            step.prescribed.push(Prescribed { node: n, dof, value: 0.0 });
+        }
+    }
+    let indent = mesh.nodes_where(|p| (p[2] - 15.0).abs() < 1e-9 && ((p[0] - 20.0).powi(2) + (p[1] - 20.0).powi(2)).sqrt() <= 8.0);
+    for &n in &indent {
+        step.prescribed.push(Prescribed { node: n, dof: 2, value: -1.0 });
+    }
+    let mut model = Model {
+        heading: "two-layer soft-tissue slab, hexahedra and wedges, 1 mm indentation".into(),
+        mesh,
+        materials: vec![Material::isotropic("HYPODERMIS", 0.015, 0.49)?, Material::isotropic("DERMIS", 0.0062, 0.49)?],
+        sections,
+        steps: vec![step],
+        ..Default::default()
+    };
+    model.element_sets.insert("LOWER".into(), (0..n_lower).collect());
+    model.element_sets.insert("UPPER".into(), (n_lower..ne).collect());
+    model.node_sets.insert("INDENT".into(), indent);
+    Ok(model)
+}
+
+/// Joins two meshes, merging coincident nodes.
+fn merge(a: &Mesh, b: &Mesh) -> Mesh {
+    let key = |p: [f64; 3]| [(p[0] * 1e6).round() as i64, (p[1] * 1e6).round() as i64, (p[2] * 1e6).round() as i64];
+    let mut index = std::collections::BTreeMap::new();
+    let mut out = Mesh::default();
+    let mut map_nodes = |m: &Mesh, out: &mut Mesh| -> Vec<usize> {
+        m.coords
+            .iter()
+            .map(|&p| {
+                *index.entry(key(p)).or_insert_with(|| {
+                    out.coords.push(p);
+                    out.node_labels.push(out.coords.len() as u64);
+                    out.coords.len() - 1
+                })
+            })
+            .collect()
+    };
+    for m in [a, b] {
+        let map = map_nodes(m, &mut out);
+        for e in &m.elements {
+            let mut e = e.clone();
+            e.nodes = e.nodes.iter().map(|&n| map[n]).collect();
+            e.label = out.elements.len() as u64 + 1;
+            out.elements.push(e);
+        }
+    }
+    out
+}
+
 pub fn run(args: &Args) -> Result<()> {
-    bail!("demo into {} is not available yet", args.out.display())
+    let t0 = Instant::now();
+    output::ensure_dir(&args.out)?;
+    eprintln!("maxillo demo: square block (paper Figures 1-2)");
+    let square = example::square_block(&SquareBlockArgs {
+        out: args.out.join("square-block"),
+        size: 40.0,
+        divisions: 20,
+        force: 0.01,
+        element: "CPE4".into(),
+    })?;
+    eprintln!("maxillo demo: two-layer slab deck through `maxillo solve`");
+    let slab_dir = args.out.join("slab");
+    output::ensure_dir(&slab_dir)?;
+    let deck = slab_dir.join("slab.inp");
+    write::write(&deck, &slab_model()?, &WriteOptions::default())?;
+    let slab = solve::solve_deck(&solve::Args {
+        deck,
+        out: slab_dir.join("result"),
+        ordering: "auto".into(),
+        threads: None,
+    })?;
+    let summary = json!({
+        "demo": "maxillo",
+        "parts": {
+            "square_block": {
+                "dir": "square-block",
+                "top_centre_uy_mm": square["cases"].as_array().map(|c| c.iter().map(|x| json!({"case": x["case"], "uy": x["top_centre_uy_mm"]})).collect::<Vec<_>>()),
+            },
+            "slab": {
+                "dir": "slab",
+                "dofs": slab["dofs"],
+                "max_displacement_mm": slab["max_displacement"],
+                "solve_time_s": slab["time_s"]["total"],
+            },
+        },
+        "wall_time_s": t0.elapsed().as_secs_f64(),
+    });
+    output::write_json(&args.out.join("summary.json"), &summary)?;
+    eprintln!("maxillo demo: done in {:.1} s; see {}", t0.elapsed().as_secs_f64(), args.out.display());
+    Ok(())
 }

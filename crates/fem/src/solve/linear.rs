@@ -8,7 +8,7 @@ use rayon::prelude::*;
 
 use super::ordering;
 use super::rigid;
-use super::sparse::{CholeskySolver, Ordering, SparseError};
+use super::sparse::{CholeskySolver, Ordering, Precision, SparseError};
 use super::SolveError;
 use crate::assembly::{self, Dof, DofMap};
 use crate::element::stiffness as el;
@@ -25,10 +25,25 @@ pub enum OrderingChoice {
     NestedDissection,
 }
 
+/// The arithmetic of the factorization.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PrecisionChoice {
+    /// Mixed precision (single-precision factor, double-precision refinement) for systems of
+    /// at least [`MIXED_PRECISION_EQUATIONS`] equations, double precision below.
+    #[default]
+    Auto,
+    Double,
+    Mixed,
+}
+
+/// Size from which [`PrecisionChoice::Auto`] factors in single precision.
+pub const MIXED_PRECISION_EQUATIONS: usize = 100_000;
+
 /// Solver settings.
 #[derive(Clone, Copy, Debug)]
 pub struct Options {
     pub ordering: OrderingChoice,
+    pub precision: PrecisionChoice,
     /// Threads for the factorization and assembly (the rayon pool is used for assembly).
     pub threads: usize,
 }
@@ -37,6 +52,7 @@ impl Default for Options {
     fn default() -> Self {
         Options {
             ordering: OrderingChoice::Auto,
+            precision: PrecisionChoice::Auto,
             threads: rayon::current_num_threads(),
         }
     }
@@ -62,6 +78,10 @@ pub struct Stats {
     pub factor_nonzeros: usize,
     pub factor_flops: f64,
     pub ordering: String,
+    /// "double" or "mixed" (single-precision factor refined to double accuracy).
+    pub precision: String,
+    /// Iterative-refinement sweeps of a mixed-precision solve.
+    pub refinements: usize,
     pub timings: Timings,
 }
 
@@ -329,6 +349,11 @@ pub fn solve_static(
             factor_nonzeros: solver.factor_nnz(),
             factor_flops: solver.factor_flops(),
             ordering: ordering_name,
+            precision: match info.precision {
+                Precision::Double => "double".into(),
+                Precision::Mixed => "mixed (single-precision factor, double-precision refinement)".into(),
+            },
+            refinements: info.refinements,
             timings: Timings {
                 assemble: t_assemble,
                 order: t_order,

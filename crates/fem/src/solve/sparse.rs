@@ -71,13 +71,48 @@ pub enum Ordering {
     Custom(Vec<usize>),
 }
 
+/// The arithmetic of the numeric factorization.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Precision {
+    /// Factor and solve in double precision.
+    #[default]
+    Double,
+    /// Factor in single precision (half the memory, about twice the speed) and recover
+    /// double-precision accuracy by iterative refinement against the double-precision matrix;
+    /// falls back to a double-precision factorization when the refinement does not converge
+    /// (a matrix too ill-conditioned for single precision).
+    Mixed,
+}
+
+/// What the last factorization holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Factored {
+    None,
+    Double,
+    Single,
+}
+
+/// How a solve went.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SolveInfo {
+    /// The precision of the factorization that produced the answer.
+    pub precision: Precision,
+    /// Iterative-refinement sweeps (0 for a double-precision solve).
+    pub refinements: usize,
+    /// Final relative residual ||b - A x|| / ||b|| (refined solves only; 0 otherwise).
+    pub residual: f64,
+}
+
 /// A Cholesky solver for one pattern: symbolic analysis at construction, numeric
 /// factorization per set of values.
 pub struct CholeskySolver {
     pattern: SymmetricPattern,
     symbolic: SymbolicCholesky<usize>,
     l_values: Vec<f64>,
-    factored: bool,
+    l_single: Vec<f32>,
+    /// The double-precision matrix, kept for refinement after a single-precision factor.
+    a_values: Vec<f64>,
+    factored: Factored,
     par: Par,
 }
 
@@ -86,7 +121,7 @@ impl std::fmt::Debug for CholeskySolver {
         f.debug_struct("CholeskySolver")
             .field("n", &self.pattern.n)
             .field("nnz_a", &self.pattern.nnz())
-            .field("nnz_l", &self.l_values.len())
+            .field("nnz_l", &self.symbolic.len_val())
             .finish()
     }
 }
@@ -170,41 +205,62 @@ impl CholeskySolver {
         }
     }
 
-    /// Factors the matrix whose upper triangle (in this solver's pattern) is `values`.
+    /// Factors the matrix whose upper triangle (in this solver's pattern) is `values`, in
+    /// double precision.
     ///
     /// # Errors
     /// [`SparseError::NotPositiveDefinite`] with the equation (original numbering) whose
     /// pivot failed.
     pub fn factor(&mut self, values: &[f64]) -> Result<(), SparseError> {
+        self.factor_with(values, Precision::Double).map(|_| ())
+    }
+
+    /// Factors in the given precision; returns the precision used (a single-precision
+    /// factorization that meets a non-positive pivot is redone in double precision).
+    ///
+    /// # Errors
+    /// [`SparseError::NotPositiveDefinite`] when the double-precision factorization fails.
+    pub fn factor_with(&mut self, values: &[f64], precision: Precision) -> Result<Precision, SparseError> {
+        self.factored = Factored::None;
+        if precision == Precision::Mixed {
+            let single: Vec<f32> = values.iter().map(|&v| v as f32).collect();
+            if self.l_single.len() != self.symbolic.len_val() {
+                self.l_single = vec![0.0; self.symbolic.len_val()];
+            }
+            let mut l = std::mem::take(&mut self.l_single);
+            let ok = self.numeric(&mut l, &single).is_ok();
+            self.l_single = l;
+            if ok {
+                self.a_values = values.to_vec();
+                self.l_values = Vec::new();
+                self.factored = Factored::Single;
+                return Ok(Precision::Mixed);
+            }
+            self.l_single = Vec::new();
+        }
+        if self.l_values.len() != self.symbolic.len_val() {
+            self.l_values = vec![0.0; self.symbolic.len_val()];
+        }
+        let mut l = std::mem::take(&mut self.l_values);
+        let result = self.numeric(&mut l, values);
+        self.l_values = l;
+        result?;
+        self.factored = Factored::Double;
+        Ok(Precision::Double)
+    }
+
+    fn numeric<T: faer::traits::RealField + Copy>(&self, l: &mut [T], values: &[T]) -> Result<(), SparseError> {
         let n = self.pattern.n;
-        let sym = SymbolicSparseColMatRef::new_checked(
-            n,
-            n,
-            &self.pattern.col_ptr,
-            None,
-            &self.pattern.row_idx,
-        );
+        let sym = SymbolicSparseColMatRef::new_checked(n, n, &self.pattern.col_ptr, None, &self.pattern.row_idx);
         let a = SparseColMatRef::new(sym, values);
-        let req = self
-            .symbolic
-            .factorize_numeric_llt_scratch::<f64>(self.par, Default::default());
+        let req = self.symbolic.factorize_numeric_llt_scratch::<T>(self.par, Default::default());
         let mut mem = MemBuffer::new(req);
         let stack = MemStack::new(&mut mem);
-        self.factored = false;
-        let result = self.symbolic.factorize_numeric_llt(
-            &mut self.l_values,
-            a,
-            Side::Upper,
-            LltRegularization::default(),
-            self.par,
-            stack,
-            Default::default(),
-        );
+        let result =
+            self.symbolic
+                .factorize_numeric_llt(l, a, Side::Upper, LltRegularization::default(), self.par, stack, Default::default());
         match result {
-            Ok(_) => {
-                self.factored = true;
-                Ok(())
-            }
+            Ok(_) => Ok(()),
             Err(faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }) => {
                 let equation = match self.symbolic.perm() {
                     Some(p) => p.arrays().0.get(index).copied().unwrap_or(index),
@@ -215,19 +271,82 @@ impl CholeskySolver {
         }
     }
 
-    /// Solves A x = b in place with the last factorization.
-    ///
-    /// # Panics
-    /// If no factorization succeeded yet, or `rhs` has the wrong length.
-    pub fn solve_in_place(&self, rhs: &mut [f64]) {
-        assert!(self.factored, "solve before a successful factorization");
+    fn triangular_solve<T: faer::traits::RealField + Copy>(&self, l: &[T], rhs: &mut [T]) {
         let n = self.pattern.n;
-        assert_eq!(rhs.len(), n);
-        let llt = LltRef::new(&self.symbolic, &self.l_values);
-        let req = self.symbolic.solve_in_place_scratch::<f64>(1, self.par);
+        let llt = LltRef::new(&self.symbolic, l);
+        let req = self.symbolic.solve_in_place_scratch::<T>(1, self.par);
         let mut mem = MemBuffer::new(req);
         let stack = MemStack::new(&mut mem);
         let rhs_mat = MatMut::from_column_major_slice_mut(rhs, n, 1);
         llt.solve_in_place_with_conj(Conj::No, rhs_mat, self.par, stack);
     }
+
+    /// Solves A x = b in place with the last factorization; a single-precision factor is
+    /// refined against the double-precision matrix to a relative residual of 1e-14 (or as
+    /// far as double precision allows), falling back to a double-precision factorization
+    /// when the refinement stalls.
+    ///
+    /// # Errors
+    /// [`SparseError::NotPositiveDefinite`] if the fallback factorization fails.
+    ///
+    /// # Panics
+    /// If no factorization succeeded yet, or `rhs` has the wrong length.
+    pub fn solve_refined(&mut self, rhs: &mut [f64]) -> Result<SolveInfo, SparseError> {
+        assert!(self.factored != Factored::None, "solve before a successful factorization");
+        assert_eq!(rhs.len(), self.pattern.n);
+        if self.factored == Factored::Double {
+            self.triangular_solve(&self.l_values, rhs);
+            return Ok(SolveInfo::default());
+        }
+        let b = rhs.to_vec();
+        let bnorm = norm(&b).max(f64::MIN_POSITIVE);
+        let mut x = vec![0.0; b.len()];
+        let mut r = b.clone();
+        let mut best = f64::INFINITY;
+        let mut stalls = 0;
+        for sweep in 1..=40 {
+            let mut d: Vec<f32> = r.iter().map(|&v| v as f32).collect();
+            self.triangular_solve(&self.l_single, &mut d);
+            for (xi, di) in x.iter_mut().zip(&d) {
+                *xi += f64::from(*di);
+            }
+            let ax = self.pattern.mul(&self.a_values, &x);
+            for i in 0..r.len() {
+                r[i] = b[i] - ax[i];
+            }
+            let rel = norm(&r) / bnorm;
+            if rel < 1e-14 || (rel > 0.5 * best && best < 1e-12) {
+                rhs.copy_from_slice(&x);
+                return Ok(SolveInfo { precision: Precision::Mixed, refinements: sweep, residual: rel.min(best) });
+            }
+            if rel > 0.5 * best {
+                stalls += 1;
+                if stalls >= 3 {
+                    break;
+                }
+            }
+            best = best.min(rel);
+        }
+        // Too ill-conditioned for single precision: factor in double and solve directly.
+        let a = std::mem::take(&mut self.a_values);
+        self.factor_with(&a, Precision::Double)?;
+        rhs.copy_from_slice(&b);
+        self.triangular_solve(&self.l_values, rhs);
+        Ok(SolveInfo::default())
+    }
+
+    /// Solves A x = b in place with the last double-precision factorization.
+    ///
+    /// # Panics
+    /// If no double-precision factorization succeeded yet (use [`Self::solve_refined`] after
+    /// a mixed-precision one), or `rhs` has the wrong length.
+    pub fn solve_in_place(&self, rhs: &mut [f64]) {
+        assert!(self.factored == Factored::Double, "solve before a successful double-precision factorization");
+        assert_eq!(rhs.len(), self.pattern.n);
+        self.triangular_solve(&self.l_values, rhs);
+    }
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
