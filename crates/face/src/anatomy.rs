@@ -18,8 +18,8 @@ mod implicit;
 
 use serde::Serialize;
 
-pub use implicit::{gradient, project, ray_crossing, P3};
 use implicit::{add, normalize, scale, smax, smin, sub, ArchBand, Capsule, Ellipsoid};
+pub use implicit::{gradient, project, ray_crossing, P3};
 
 /// Sagittal jaw relation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -267,7 +267,10 @@ impl Placer {
     fn band(&self, path: &[[f64; 2]], z0: f64, half_height: f64, half_width: f64) -> ArchBand {
         let fz = if z0 < 0.0 { self.fz } else { 1.0 };
         ArchBand {
-            path: path.iter().map(|q| [q[0] * self.s, q[1] * self.s]).collect(),
+            path: path
+                .iter()
+                .map(|q| [q[0] * self.s, q[1] * self.s])
+                .collect(),
             z0: z0 * fz * self.s,
             half_height: half_height * fz * self.s,
             half_width: half_width * self.s,
@@ -301,7 +304,9 @@ impl Head {
         // Mandibular points scale in y about the condyles (y = 14).
         let mand = |p: P3| -> P3 { [p[0], 14.0 + (p[1] - 14.0) * lm, p[2]] };
         let mand_path = |path: &[[f64; 2]]| -> Vec<[f64; 2]> {
-            path.iter().map(|q| [q[0], 14.0 + (q[1] - 14.0) * lm]).collect()
+            path.iter()
+                .map(|q| [q[0], 14.0 + (q[1] - 14.0) * lm])
+                .collect()
         };
         let cranium = Cranium {
             outer: pl.ell([0.0, 5.0, 30.0], [72.0, 92.0, 82.0]),
@@ -315,11 +320,33 @@ impl Head {
         };
         let mut arches = Vec::new();
         for sx in [1.0, -1.0] {
-            arches.push(pl.cap([50.0 * sx, -52.0, -14.0], [64.0 * sx, -22.0, -15.0], 5.5, 5.5));
-            arches.push(pl.cap([64.0 * sx, -22.0, -15.0], [63.0 * sx, 10.0, -16.0], 5.5, 5.0));
+            arches.push(pl.cap(
+                [50.0 * sx, -52.0, -14.0],
+                [64.0 * sx, -22.0, -15.0],
+                5.5,
+                5.5,
+            ));
+            arches.push(pl.cap(
+                [64.0 * sx, -22.0, -15.0],
+                [63.0 * sx, 10.0, -16.0],
+                5.5,
+                5.0,
+            ));
         }
-        let upper_half = [[0.0, -84.0], [8.0, -82.0], [18.0, -74.0], [26.0, -58.0], [28.0, -42.0]];
-        let lower_half = [[0.0, -82.0], [8.0, -80.0], [18.0, -72.0], [26.0, -56.0], [28.0, -40.0]];
+        let upper_half = [
+            [0.0, -84.0],
+            [8.0, -82.0],
+            [18.0, -74.0],
+            [26.0, -58.0],
+            [28.0, -42.0],
+        ];
+        let lower_half = [
+            [0.0, -82.0],
+            [8.0, -80.0],
+            [18.0, -72.0],
+            [26.0, -56.0],
+            [28.0, -40.0],
+        ];
         let body_half = [
             [0.0, -76.0],
             [10.0, -74.0],
@@ -331,9 +358,24 @@ impl Head {
         let chin_centre = mand([0.0, -78.0 - params.chin_prominence / lm, -106.0]);
         let mut rami = Vec::new();
         for sx in [1.0, -1.0] {
-            rami.push(pl.cap(mand([48.0 * sx, 8.0, -102.0]), mand([50.0 * sx, 14.0, -24.0]), 6.0, 6.0));
-            rami.push(pl.cap(mand([46.0 * sx, -12.0, -88.0]), mand([47.0 * sx, -8.0, -40.0]), 5.0, 5.0));
-            rami.push(pl.cap(mand([47.0 * sx, -2.0, -96.0]), mand([49.0 * sx, 3.0, -40.0]), 6.0, 6.0));
+            rami.push(pl.cap(
+                mand([48.0 * sx, 8.0, -102.0]),
+                mand([50.0 * sx, 14.0, -24.0]),
+                6.0,
+                6.0,
+            ));
+            rami.push(pl.cap(
+                mand([46.0 * sx, -12.0, -88.0]),
+                mand([47.0 * sx, -8.0, -40.0]),
+                5.0,
+                5.0,
+            ));
+            rami.push(pl.cap(
+                mand([47.0 * sx, -2.0, -96.0]),
+                mand([49.0 * sx, 3.0, -40.0]),
+                6.0,
+                6.0,
+            ));
         }
         let stomion_z = pl.p([0.0, 0.0, -66.0])[2];
         let mut head = Head {
@@ -411,15 +453,25 @@ impl Head {
 
     /// Signed distance (mm) to the teeth (upper and lower crowns, with their segments).
     pub fn teeth_sdf(&self, p: P3) -> f64 {
-        let up = rounded(&self.upper_teeth, sub(p, self.offsets[BoneSegment::Maxilla.index()]));
-        let lo = rounded(&self.lower_teeth, sub(p, self.offsets[BoneSegment::Mandible.index()]));
+        let up = rounded(
+            &self.upper_teeth,
+            sub(p, self.offsets[BoneSegment::Maxilla.index()]),
+        );
+        let lo = rounded(
+            &self.lower_teeth,
+            sub(p, self.offsets[BoneSegment::Mandible.index()]),
+        );
         up.min(lo)
     }
 
     /// Signed distance (mm) to the brain (the cranial cavity, 0.5 mm inside the bone).
     pub fn brain_sdf(&self, p: P3) -> f64 {
         let q = sub(p, self.offsets[BoneSegment::Cranium.index()]);
-        let c = smax(self.cranium.inner.sdf(q), self.cranium.inner_floor_z - q[2], 5.0);
+        let c = smax(
+            self.cranium.inner.sdf(q),
+            self.cranium.inner_floor_z - q[2],
+            5.0,
+        );
         c + 0.5
     }
 
@@ -431,7 +483,11 @@ impl Head {
     /// The skull's outer envelope at rest (vault closed, segments blended), mm.
     fn envelope(&self, p: P3) -> f64 {
         let mut d = smin(self.cranium.solid(p), self.cranium.face(p), 8.0);
-        for seg in [BoneSegment::ZygomaticArches, BoneSegment::Maxilla, BoneSegment::Mandible] {
+        for seg in [
+            BoneSegment::ZygomaticArches,
+            BoneSegment::Maxilla,
+            BoneSegment::Mandible,
+        ] {
             d = smin(d, self.segment_rest(seg, p), 10.0);
         }
         d
@@ -500,9 +556,13 @@ impl Head {
         };
         let t = self.params.soft_tissue_scale;
         let lo = pl.p([-84.0 - 8.0 * (t - 1.0), -130.0 - 15.0 * (t - 1.0), -203.0]);
-        let hi = pl.p([84.0 + 8.0 * (t - 1.0), 110.0 + 6.0 * (t - 1.0), 126.0 + 6.0 * (t - 1.0)]);
-        let extra = 12.0 * (self.params.mandible_length - 1.0).abs()
-            + self.params.chin_prominence.abs();
+        let hi = pl.p([
+            84.0 + 8.0 * (t - 1.0),
+            110.0 + 6.0 * (t - 1.0),
+            126.0 + 6.0 * (t - 1.0),
+        ]);
+        let extra =
+            12.0 * (self.params.mandible_length - 1.0).abs() + self.params.chin_prominence.abs();
         (sub(lo, [0.0, extra, 0.0]), hi)
     }
 
@@ -543,28 +603,41 @@ impl Head {
         };
         let front = |z: f64| self.bone_hit([0.0, -300.0, pl.p([0.0, 0.0, z])[2]], [0.0, 1.0, 0.0]);
         // A: deepest point of the anterior maxillary concavity, between ANS and prosthion.
-        let a = (0..=40)
-            .map(|i| front(-44.0 - 0.4 * i as f64))
-            .fold([0.0, -1e9, 0.0], |best: P3, p| if p[1] > best[1] { p } else { best });
+        let a = (0..=40).map(|i| front(-44.0 - 0.4 * i as f64)).fold(
+            [0.0, -1e9, 0.0],
+            |best: P3, p| if p[1] > best[1] { p } else { best },
+        );
         // B: deepest point of the anterior mandibular concavity.
-        let b = (0..=40)
-            .map(|i| front(-82.0 - 0.4 * i as f64))
-            .fold([0.0, -1e9, 0.0], |best: P3, p| if p[1] > best[1] { p } else { best });
+        let b = (0..=40).map(|i| front(-82.0 - 0.4 * i as f64)).fold(
+            [0.0, -1e9, 0.0],
+            |best: P3, p| if p[1] > best[1] { p } else { best },
+        );
         // Pg: most anterior point of the bony chin.
-        let pg = (0..=60)
-            .map(|i| front(-92.0 - 0.4 * i as f64))
-            .fold([0.0, 1e9, 0.0], |best: P3, p| if p[1] < best[1] { p } else { best });
+        let pg =
+            (0..=60)
+                .map(|i| front(-92.0 - 0.4 * i as f64))
+                .fold(
+                    [0.0, 1e9, 0.0],
+                    |best: P3, p| if p[1] < best[1] { p } else { best },
+                );
         // Me: lowest point of the symphysis.
         let me = (0..=40)
             .map(|i| {
                 let y = pg[1] + 0.5 * i as f64;
                 self.bone_hit([0.0, y, -400.0], [0.0, 0.0, 1.0])
             })
-            .fold([0.0, 0.0, 1e9], |best: P3, p| if p[2] < best[2] { p } else { best });
+            .fold(
+                [0.0, 0.0, 1e9],
+                |best: P3, p| if p[2] < best[2] { p } else { best },
+            );
         // N: most posterior point of the frontonasal curve near z = 0.
-        let n = (0..=40)
-            .map(|i| front(8.0 - 0.4 * i as f64))
-            .fold([0.0, -1e9, 0.0], |best: P3, p| if p[1] > best[1] { p } else { best });
+        let n =
+            (0..=40)
+                .map(|i| front(8.0 - 0.4 * i as f64))
+                .fold(
+                    [0.0, -1e9, 0.0],
+                    |best: P3, p| if p[1] > best[1] { p } else { best },
+                );
         let gonion = |sx: f64| {
             let corner = self.rami[if sx > 0.0 { 0 } else { 3 }].a;
             self.bone_hit(add(corner, [sx * 40.0, 40.0, -40.0]), [-sx, -1.0, 1.0])
@@ -574,7 +647,11 @@ impl Head {
         vec![
             ("N", n, "nasion: frontonasal suture, mid-sagittal"),
             ("A", a, "subspinale: deepest point of the anterior maxilla"),
-            ("B", b, "supramentale: deepest point of the anterior mandible"),
+            (
+                "B",
+                b,
+                "supramentale: deepest point of the anterior mandible",
+            ),
             ("Pg", pg, "pogonion: most anterior point of the bony chin"),
             ("Me", me, "menton: lowest point of the symphysis"),
             ("Go_L", gonion(1.0), "gonion, left: mandibular angle"),
@@ -623,14 +700,25 @@ impl Head {
             self.controls
                 .iter()
                 .find(|c| c.name == name)
-                .map(|c| add(c.bone_point, scale(c.normal, self.depth_along(c.bone_point, c.normal).unwrap_or(0.0))))
+                .map(|c| {
+                    add(
+                        c.bone_point,
+                        scale(
+                            c.normal,
+                            self.depth_along(c.bone_point, c.normal).unwrap_or(0.0),
+                        ),
+                    )
+                })
                 .unwrap_or([0.0; 3])
         };
         let zs = self.stomion_z;
         let gap = self.mouth.radii[2];
         let front_skin = |x: f64, z: f64| self.skin_hit([x, -300.0, z], [0.0, 1.0, 0.0]);
         let sto = {
-            let (u, l) = (front_skin(0.0, zs + gap + 0.8), front_skin(0.0, zs - gap - 0.8));
+            let (u, l) = (
+                front_skin(0.0, zs + gap + 0.8),
+                front_skin(0.0, zs - gap - 0.8),
+            );
             [0.0, 0.5 * (u[1] + l[1]), zs]
         };
         let cheilion = |sx: f64| {
@@ -649,9 +737,21 @@ impl Head {
         };
         let soft: [(&'static str, P3, &'static str); 9] = [
             ("N'", along_normal(get("N")), "soft-tissue nasion"),
-            ("Sn", ctrl("subnasale"), "subnasale: junction of columella and upper lip"),
-            ("Ls", ctrl("labrale superius"), "labrale superius: upper lip"),
-            ("Li", ctrl("labrale inferius"), "labrale inferius: lower lip"),
+            (
+                "Sn",
+                ctrl("subnasale"),
+                "subnasale: junction of columella and upper lip",
+            ),
+            (
+                "Ls",
+                ctrl("labrale superius"),
+                "labrale superius: upper lip",
+            ),
+            (
+                "Li",
+                ctrl("labrale inferius"),
+                "labrale inferius: lower lip",
+            ),
             ("Pg'", ctrl("pogonion"), "soft-tissue pogonion"),
             ("Me'", ctrl("menton"), "soft-tissue menton"),
             ("Ch_L", cheilion(1.0), "cheilion, left: mouth corner"),
@@ -671,13 +771,24 @@ impl Head {
     /// untabulated ones that shape the face between them.
     fn place_controls(&self) -> Vec<DepthControl> {
         let hard = self.hard();
-        let get = |n: &str| hard.iter().find(|h| h.0 == n).map(|h| h.1).unwrap_or([0.0; 3]);
+        let get = |n: &str| {
+            hard.iter()
+                .find(|h| h.0 == n)
+                .map(|h| h.1)
+                .unwrap_or([0.0; 3])
+        };
         let pl = Placer {
             s: self.params.scale,
             fz: self.params.face_height / BASE_FACE_HEIGHT,
         };
         let ts = self.params.soft_tissue_scale;
-        let table = |name: &str| DEPTH_TABLE.iter().find(|t| t.0 == name).map(|t| t.1).unwrap_or(6.0);
+        let table = |name: &str| {
+            DEPTH_TABLE
+                .iter()
+                .find(|t| t.0 == name)
+                .map(|t| t.1)
+                .unwrap_or(6.0)
+        };
         let mut c: Vec<(&'static str, P3, f64, bool)> = Vec::new();
         let front = |z: f64| self.bone_hit([0.0, -300.0, pl.p([0.0, 0.0, z])[2]], [0.0, 1.0, 0.0]);
         c.push(("glabella", front(12.0), table("glabella"), true));
@@ -688,8 +799,18 @@ impl Head {
         let li = get("LI");
         let upper_mid = self.bone_hit([0.0, -300.0, ui[2] + 6.0 * pl.fz * pl.s], [0.0, 1.0, 0.0]);
         let lower_mid = self.bone_hit([0.0, -300.0, li[2] - 5.0 * pl.fz * pl.s], [0.0, 1.0, 0.0]);
-        c.push(("labrale superius", upper_mid, table("labrale superius"), true));
-        c.push(("labrale inferius", lower_mid, table("labrale inferius"), true));
+        c.push((
+            "labrale superius",
+            upper_mid,
+            table("labrale superius"),
+            true,
+        ));
+        c.push((
+            "labrale inferius",
+            lower_mid,
+            table("labrale inferius"),
+            true,
+        ));
         c.push(("pogonion", get("Pg"), table("pogonion"), true));
         c.push(("menton", get("Me"), table("menton"), true));
         // Buccal depth is taken over the upper molar crowns, whose face is vertical; the
@@ -701,16 +822,53 @@ impl Head {
                     let y = pl.p([0.0, -40.0 + i as f64, 0.0])[1];
                     self.bone_hit([sx * 300.0, y, pl.p([0.0, 0.0, -15.0])[2]], [-sx, 0.0, 0.0])
                 })
-                .fold([0.0; 3], |best: P3, p| if p[0] * sx > best[0] * sx { p } else { best });
+                .fold(
+                    [0.0; 3],
+                    |best: P3, p| if p[0] * sx > best[0] * sx { p } else { best },
+                );
             c.push(("zygomatic", zyg, table("zygomatic"), true));
-            let buccal = self.bone_hit([sx * 300.0, pl.p([0.0, -50.0, 0.0])[1], occlusal], [-sx, 0.0, 0.0]);
-            c.push(("buccal (occlusal line)", buccal, table("buccal (occlusal line)"), true));
-            c.push(("gonion", get(if sx > 0.0 { "Go_L" } else { "Go_R" }), 12.0, false));
-            let mental = self.bone_hit([sx * 300.0, pl.p([0.0, -55.0, 0.0])[1], pl.p([0.0, 0.0, -100.0])[2]], [-sx, 0.0, 0.0]);
+            let buccal = self.bone_hit(
+                [sx * 300.0, pl.p([0.0, -50.0, 0.0])[1], occlusal],
+                [-sx, 0.0, 0.0],
+            );
+            c.push((
+                "buccal (occlusal line)",
+                buccal,
+                table("buccal (occlusal line)"),
+                true,
+            ));
+            c.push((
+                "gonion",
+                get(if sx > 0.0 { "Go_L" } else { "Go_R" }),
+                12.0,
+                false,
+            ));
+            let mental = self.bone_hit(
+                [
+                    sx * 300.0,
+                    pl.p([0.0, -55.0, 0.0])[1],
+                    pl.p([0.0, 0.0, -100.0])[2],
+                ],
+                [-sx, 0.0, 0.0],
+            );
             c.push(("mental", mental, 10.0, false));
-            let temporal = self.bone_hit([sx * 300.0, pl.p([0.0, -10.0, 0.0])[1], pl.p([0.0, 0.0, 25.0])[2]], [-sx, 0.0, 0.0]);
+            let temporal = self.bone_hit(
+                [
+                    sx * 300.0,
+                    pl.p([0.0, -10.0, 0.0])[1],
+                    pl.p([0.0, 0.0, 25.0])[2],
+                ],
+                [-sx, 0.0, 0.0],
+            );
             c.push(("temporal", temporal, 8.0, false));
-            let cheek = self.bone_hit([sx * 300.0, pl.p([0.0, -60.0, 0.0])[1], pl.p([0.0, 0.0, -35.0])[2]], [-sx, 0.0, 0.0]);
+            let cheek = self.bone_hit(
+                [
+                    sx * 300.0,
+                    pl.p([0.0, -60.0, 0.0])[1],
+                    pl.p([0.0, 0.0, -35.0])[2],
+                ],
+                [-sx, 0.0, 0.0],
+            );
             c.push(("infraorbital", cheek, 11.0, false));
         }
         c.push(("nasion", get("N"), 6.5, false));

@@ -19,4 +19,3 @@ fn profile_skin_is_in_front_of_bone() {
         z -= 2.0;
     }
 }
-

@@ -264,7 +264,9 @@ impl Grid<'_> {
         b[axis] += 1;
         let va = self.value(a[0], a[1], a[2]) as f64;
         let vb = self.value(b[0], b[1], b[2]) as f64;
-        let t = ((self.iso as f64 - va) / (vb - va)).clamp(0.0, 1.0);
+        // Kept off the grid points so that vertices of different edges never coincide
+        // (a value exactly at the iso-level would put several at one corner).
+        let t = ((self.iso as f64 - va) / (vb - va)).clamp(1e-3, 1.0 - 1e-3);
         let mut x = [a[0] as f64 - 1.0, a[1] as f64 - 1.0, a[2] as f64 - 1.0];
         x[axis] += t;
         x

@@ -63,7 +63,11 @@ impl Ellipsoid {
         let q = sub(p, self.centre);
         let r = self.radii;
         let k0 = norm([q[0] / r[0], q[1] / r[1], q[2] / r[2]]);
-        let k1 = norm([q[0] / (r[0] * r[0]), q[1] / (r[1] * r[1]), q[2] / (r[2] * r[2])]);
+        let k1 = norm([
+            q[0] / (r[0] * r[0]),
+            q[1] / (r[1] * r[1]),
+            q[2] / (r[2] * r[2]),
+        ]);
         if k1 < 1e-12 {
             return -r[0].min(r[1]).min(r[2]);
         }
