@@ -10,6 +10,7 @@ mod example;
 mod output;
 mod plot;
 mod progress;
+mod render;
 mod results;
 mod solve;
 
