@@ -38,7 +38,8 @@ pub enum Command {
     },
 }
 
-/// Jaw relation on the command line.
+/// Jaw relation on the command line (Angle's classes, in Roman numerals).
+#[allow(clippy::upper_case_acronyms)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum ClassArg {
     #[value(name = "I")]
@@ -137,7 +138,7 @@ fn parse_triple(s: &str) -> std::result::Result<[f64; 3], String> {
         .map(|x| x.trim().parse::<f64>())
         .collect::<std::result::Result<_, _>>()
         .map_err(|e| format!("expected three numbers X,Y,Z in mm: {e}"))?;
-    if v.len() != 3 || v.iter().any(|x| !(*x > 0.0)) {
+    if v.len() != 3 || v.iter().any(|x| x.is_nan() || *x <= 0.0) {
         return Err("expected three positive numbers X,Y,Z in mm".into());
     }
     Ok([v[0], v[1], v[2]])
@@ -230,14 +231,14 @@ pub fn phantom(a: &PhantomArgs) -> Result<Value> {
             bail!("{}: expected a .nii or .nii.gz output name", out.display());
         }
     }
-    if !(a.voxel >= 0.2 && a.voxel <= 10.0) {
+    if !(0.2..=10.0).contains(&a.voxel) {
         bail!("--voxel {} mm: expected 0.2 ..= 10", a.voxel);
     }
-    if !(a.noise >= 0.0 && a.noise.is_finite()) || !(a.blur >= 0.0 && a.blur.is_finite()) {
+    if !(a.noise.is_finite() && a.noise >= 0.0 && a.blur.is_finite() && a.blur >= 0.0) {
         bail!("--noise and --blur must be non-negative");
     }
     let truth_h = a.truth_voxel.unwrap_or((a.voxel / 2.0).min(0.75));
-    if !(truth_h >= 0.2 && truth_h <= 5.0) {
+    if !(0.2..=5.0).contains(&truth_h) {
         bail!("--truth-voxel {truth_h} mm: expected 0.2 ..= 5");
     }
     let params = head_params(a);
@@ -396,7 +397,7 @@ fn extract(
     progress: &Progress,
 ) -> Result<Extracted> {
     let (lo, hi) = vol.range();
-    if !(hi as f64 > iso) {
+    if hi.is_nan() || hi as f64 <= iso {
         return Err(ImagingError::NothingAboveThreshold {
             threshold: iso,
             min: lo as f64,

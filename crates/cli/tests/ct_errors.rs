@@ -24,7 +24,18 @@ fn expect_failure(input: &Path, out: &Path, extra: &[&str], needles: &[&str]) {
 
 fn small_phantom(dir: &Path, seed: &str) -> std::path::PathBuf {
     let dcm = dir.join(format!("dicom{seed}"));
-    ok(&["ct", "phantom", "--dicom", p(&dcm), "--voxel", "6", "--truth-voxel", "4", "--seed", seed]);
+    ok(&[
+        "ct",
+        "phantom",
+        "--dicom",
+        p(&dcm),
+        "--voxel",
+        "6",
+        "--truth-voxel",
+        "4",
+        "--seed",
+        seed,
+    ]);
     dcm
 }
 
@@ -37,7 +48,12 @@ fn truncated_and_corrupt_gzip() {
     let bytes = std::fs::read(&good).unwrap();
     let truncated = tmp.path().join("truncated.nii.gz");
     std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
-    expect_failure(&truncated, &tmp.path().join("o1"), &[], &["truncated.nii.gz", "gzip"]);
+    expect_failure(
+        &truncated,
+        &tmp.path().join("o1"),
+        &[],
+        &["truncated.nii.gz", "gzip"],
+    );
     let mut bad = bytes.clone();
     for b in bad.iter_mut().skip(20).take(40) {
         *b ^= 0x5a;
@@ -58,7 +74,12 @@ fn header_dimensions_disagree_with_data() {
     bytes[46..48].copy_from_slice(&16i16.to_le_bytes()); // dim[3] = 16, data for 8
     let path = tmp.path().join("dims.nii");
     std::fs::write(&path, &bytes).unwrap();
-    expect_failure(&path, &tmp.path().join("o"), &[], &["dims.nii", "[8, 8, 16]", "bytes"]);
+    expect_failure(
+        &path,
+        &tmp.path().join("o"),
+        &[],
+        &["dims.nii", "[8, 8, 16]", "bytes"],
+    );
 }
 
 #[test]
@@ -67,8 +88,18 @@ fn folder_without_dicom() {
     let dir = tmp.path().join("empty");
     std::fs::create_dir(&dir).unwrap();
     std::fs::write(dir.join("readme.txt"), "no images here").unwrap();
-    expect_failure(&dir, &tmp.path().join("o"), &[], &["empty", "no DICOM file"]);
-    expect_failure(&tmp.path().join("nowhere.nii"), &tmp.path().join("o2"), &[], &["nowhere.nii", "no such file"]);
+    expect_failure(
+        &dir,
+        &tmp.path().join("o"),
+        &[],
+        &["empty", "no DICOM file"],
+    );
+    expect_failure(
+        &tmp.path().join("nowhere.nii"),
+        &tmp.path().join("o2"),
+        &[],
+        &["nowhere.nii", "no such file"],
+    );
 }
 
 #[test]
@@ -87,14 +118,33 @@ fn mixed_series_must_be_chosen_and_missing_slices_are_named() {
             }
         }
     }
-    expect_failure(&mixed, &tmp.path().join("o1"), &[], &["mixed", "2 DICOM series", "--series", "2.25."]);
-    expect_failure(&mixed, &tmp.path().join("o2"), &["--series", "1.2.3"], &["no series with SeriesInstanceUID 1.2.3"]);
+    expect_failure(
+        &mixed,
+        &tmp.path().join("o1"),
+        &[],
+        &["mixed", "2 DICOM series", "--series", "2.25."],
+    );
+    expect_failure(
+        &mixed,
+        &tmp.path().join("o2"),
+        &["--series", "1.2.3"],
+        &["no series with SeriesInstanceUID 1.2.3"],
+    );
     // a slice removed from the middle
-    let mut files: Vec<_> = std::fs::read_dir(&a).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|x| x == "dcm")).collect();
+    let mut files: Vec<_> = std::fs::read_dir(&a)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "dcm"))
+        .collect();
     files.sort();
     let gone = &files[files.len() / 2];
     std::fs::remove_file(gone).unwrap();
-    expect_failure(&a, &tmp.path().join("o3"), &[], &["1 slice(s) missing between"]);
+    expect_failure(
+        &a,
+        &tmp.path().join("o3"),
+        &[],
+        &["1 slice(s) missing between"],
+    );
 }
 
 #[test]
@@ -111,5 +161,10 @@ fn no_voxel_above_the_bone_threshold() {
     let vol = Volume::new([16; 3], data, Affine::IDENTITY).unwrap();
     let path = tmp.path().join("soft.nii.gz");
     nifti::write(&path, &vol).unwrap();
-    expect_failure(&path, &tmp.path().join("o"), &[], &["soft.nii.gz", "threshold 300", "bone"]);
+    expect_failure(
+        &path,
+        &tmp.path().join("o"),
+        &[],
+        &["soft.nii.gz", "threshold 300", "bone"],
+    );
 }

@@ -9,13 +9,21 @@ use maxillo_imaging::surface_io::read_stl;
 
 const VOXEL: f64 = 2.0;
 
-fn check_against_truth(surf_dir: &std::path::Path, truth_dir: &std::path::Path, label: &str) -> Vec<(f64, f64)> {
+fn check_against_truth(
+    surf_dir: &std::path::Path,
+    truth_dir: &std::path::Path,
+    label: &str,
+) -> Vec<(f64, f64)> {
     let mut out = Vec::new();
     for name in ["skin", "skull"] {
         let got = read_stl(&surf_dir.join(format!("{name}.stl"))).unwrap();
         let truth = read_stl(&truth_dir.join(format!("{name}_truth.stl"))).unwrap();
         let s = got.edge_stats();
-        assert_eq!((s.boundary, s.non_manifold, s.misoriented), (0, 0, 0), "{label} {name}");
+        assert_eq!(
+            (s.boundary, s.non_manifold, s.misoriented),
+            (0, 0, 0),
+            "{label} {name}"
+        );
         assert!(got.volume() > 0.0, "{label} {name}: normals point outward");
         let d = distances(&got.vertices, &truth, 1.6 * VOXEL);
         let (mean, p95, max) = stats(&d);
@@ -32,7 +40,10 @@ fn check_against_truth(surf_dir: &std::path::Path, truth_dir: &std::path::Path, 
         let sample: Vec<[f64; 3]> = truth.vertices.iter().step_by(25).copied().collect();
         let back = distances(&sample, &got, 1.6 * VOXEL);
         let (bmean, bp95, _) = stats(&back);
-        assert!(bmean < 0.5 * VOXEL && bp95 < 1.5 * VOXEL, "{label} {name}: truth to surface {bmean}, {bp95}");
+        assert!(
+            bmean < 0.5 * VOXEL && bp95 < 1.5 * VOXEL,
+            "{label} {name}: truth to surface {bmean}, {bp95}"
+        );
         out.push((mean, p95));
     }
     out
@@ -46,7 +57,18 @@ fn surfaces_match_truth_for_nifti_dicom_and_orientations() {
         let dir = tmp.path().join(orientation);
         let nii = dir.join("head.nii.gz");
         let dcm = dir.join("dicom");
-        let mut args = vec!["ct", "phantom", "--out", p(&nii), "--voxel", &v, "--truth-voxel", "1", "--orientation", orientation];
+        let mut args = vec![
+            "ct",
+            "phantom",
+            "--out",
+            p(&nii),
+            "--voxel",
+            &v,
+            "--truth-voxel",
+            "1",
+            "--orientation",
+            orientation,
+        ];
         if orientation == "identity" {
             args.extend(["--dicom", p(&dcm)]);
         }
@@ -65,7 +87,10 @@ fn surfaces_match_truth_for_nifti_dicom_and_orientations() {
                 let b = read_stl(&s_dcm.join(format!("{name}.stl"))).unwrap();
                 assert_eq!(a.triangles.len(), b.triangles.len(), "{name}");
                 assert!((a.area() - b.area()).abs() < 1e-6 * a.area(), "{name}");
-                assert!((a.volume() - b.volume()).abs() < 1e-6 * a.volume(), "{name}");
+                assert!(
+                    (a.volume() - b.volume()).abs() < 1e-6 * a.volume(),
+                    "{name}"
+                );
             }
         }
     }
@@ -75,11 +100,33 @@ fn surfaces_match_truth_for_nifti_dicom_and_orientations() {
 fn summary_reports_closed_surfaces_and_options_work() {
     let tmp = tempfile::tempdir().unwrap();
     let nii = tmp.path().join("head.nii");
-    ok(&["ct", "phantom", "--out", p(&nii), "--voxel", "3", "--truth-voxel", "2", "--noise", "0"]);
+    ok(&[
+        "ct",
+        "phantom",
+        "--out",
+        p(&nii),
+        "--voxel",
+        "3",
+        "--truth-voxel",
+        "2",
+        "--noise",
+        "0",
+    ]);
     let out = tmp.path().join("s");
     ok(&[
-        "ct", "surfaces", p(&nii), "--out", p(&out), "--smooth", "5", "--decimate", "20000",
-        "--components", "2", "--format", "ply",
+        "ct",
+        "surfaces",
+        p(&nii),
+        "--out",
+        p(&out),
+        "--smooth",
+        "5",
+        "--decimate",
+        "20000",
+        "--components",
+        "2",
+        "--format",
+        "ply",
     ]);
     assert!(out.join("skin.ply").is_file() && out.join("skull.ply").is_file());
     let summary: serde_json::Value =
@@ -94,19 +141,37 @@ fn summary_reports_closed_surfaces_and_options_work() {
     // the airway is a closed cavity: a second skin component, gone when cavities are filled
     assert_eq!(summary["skin"]["components_kept"], 2);
     let filled = tmp.path().join("f");
-    ok(&["ct", "surfaces", p(&nii), "--out", p(&filled), "--fill-cavities", "--components", "2"]);
+    ok(&[
+        "ct",
+        "surfaces",
+        p(&nii),
+        "--out",
+        p(&filled),
+        "--fill-cavities",
+        "--components",
+        "2",
+    ]);
     let f: serde_json::Value =
         serde_json::from_slice(&std::fs::read(filled.join("summary.json")).unwrap()).unwrap();
     assert_eq!(f["skin"]["components_found"], 1);
     assert_eq!(f["skin"]["euler_characteristic"], 2);
-    assert!(summary["timings_s"]["skin_marching_cubes"].as_f64().is_some());
+    assert!(summary["timings_s"]["skin_marching_cubes"]
+        .as_f64()
+        .is_some());
 }
 
 #[test]
 fn demo_writes_pictures_and_summary() {
     let tmp = tempfile::tempdir().unwrap();
     ok(&["ct", "demo", "--out", p(tmp.path())]);
-    for f in ["skin_front.png", "skin_profile.png", "skull_front.png", "skull_profile.png", "summary.json", "surfaces/skin.stl"] {
+    for f in [
+        "skin_front.png",
+        "skin_profile.png",
+        "skull_front.png",
+        "skull_profile.png",
+        "summary.json",
+        "surfaces/skin.stl",
+    ] {
         assert!(tmp.path().join("ct").join(f).is_file(), "{f}");
     }
 }

@@ -50,9 +50,11 @@ fn peak_memory_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1).and_then(|x| x.parse::<f64>().ok()))
+            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|x| x.parse::<f64>().ok())
+            })
         })
         .map(|kb| kb / 1024.0)
         .unwrap_or(f64::NAN)
@@ -68,7 +70,11 @@ fn main() {
                 let t = Instant::now();
                 let vol = synthetic();
                 nifti::write(&p, &vol).expect("write the benchmark volume");
-                println!("wrote {} in {:.2} s (once)", p.display(), t.elapsed().as_secs_f64());
+                println!(
+                    "wrote {} in {:.2} s (once)",
+                    p.display(),
+                    t.elapsed().as_secs_f64()
+                );
             }
             p
         }
@@ -76,7 +82,11 @@ fn main() {
     let total = Instant::now();
     let t = Instant::now();
     let vol = nifti::read(&path).expect("read the benchmark volume");
-    println!("read          {:7.3} s  dims {:?}", t.elapsed().as_secs_f64(), vol.dims);
+    println!(
+        "read          {:7.3} s  dims {:?}",
+        t.elapsed().as_secs_f64(),
+        vol.dims
+    );
     for (name, iso) in [("skin", -300.0), ("skull", 300.0)] {
         let t = Instant::now();
         let mesh = marching_cubes(&vol, iso);

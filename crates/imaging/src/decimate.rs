@@ -63,7 +63,7 @@ impl Quadric {
         let rhs = [-q[3], -q[6], -q[8]];
         let det = dot(m[0], cross(m[1], m[2]));
         let scale = (q[0] + q[4] + q[7]).powi(3);
-        if !(det.abs() > 1e-9 * scale) {
+        if !det.is_finite() || det.abs() <= 1e-9 * scale {
             return None;
         }
         let col = |j: usize| [m[0][j], m[1][j], m[2][j]];
@@ -228,7 +228,7 @@ pub fn decimate(mesh: &TriMesh, target: usize) -> TriMesh {
                 let n1 = cross(sub(new[1], new[0]), sub(new[2], new[0]));
                 let l0 = dot(n0, n0).sqrt();
                 let l1 = dot(n1, n1).sqrt();
-                if !(l1 > 1e-12 * (1.0 + l0)) || dot(n0, n1) < 0.2 * l0 * l1 {
+                if !l1.is_finite() || l1 <= 1e-12 * (1.0 + l0) || dot(n0, n1) < 0.2 * l0 * l1 {
                     ok = false;
                     break;
                 }

@@ -390,14 +390,17 @@ fn assemble(dir: &Path, mut slices: Vec<Slice>) -> Result<Volume, ImagingError> 
     let normal = cross(row_dir, col_dir);
     slices.sort_by(|a, b| dot(a.position, normal).total_cmp(&dot(b.position, normal)));
     let nz = slices.len();
-    let step;
-    if nz > 1 {
+    let step = if nz > 1 {
         let gaps: Vec<f64> = slices
             .windows(2)
             .map(|w| dot(w[1].position, normal) - dot(w[0].position, normal))
             .collect();
         // The smallest gap is the slice spacing: gaps from missing slices are larger.
-        let spacing_k = gaps.iter().copied().filter(|g| *g >= 1e-3).fold(f64::INFINITY, f64::min);
+        let spacing_k = gaps
+            .iter()
+            .copied()
+            .filter(|g| *g >= 1e-3)
+            .fold(f64::INFINITY, f64::min);
         for (i, &g) in gaps.iter().enumerate() {
             let (a, b) = (&slices[i], &slices[i + 1]);
             if g < 1e-3 {
@@ -429,11 +432,11 @@ fn assemble(dir: &Path, mut slices: Vec<Slice>) -> Result<Volume, ImagingError> 
             }
         }
         let (p0, pn) = (slices[0].position, slices[nz - 1].position);
-        step = [0, 1, 2].map(|a| (pn[a] - p0[a]) / (nz - 1) as f64);
+        [0, 1, 2].map(|a| (pn[a] - p0[a]) / (nz - 1) as f64)
     } else {
         // A single slice: give it the in-plane spacing as thickness.
-        step = normal.map(|x| x * spacing[0].min(spacing[1]));
-    }
+        normal.map(|x| x * spacing[0].min(spacing[1]))
+    };
     let p0 = slices[0].position;
     // Column index i advances along the row direction by the column spacing.
     let mut m = [[0.0; 4]; 3];

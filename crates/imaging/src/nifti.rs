@@ -148,7 +148,7 @@ fn parse(path: &Path, b: &[u8]) -> Result<Volume, ImagingError> {
     };
     let pixdim: Vec<f64> = (0..8).map(|a| r.f32(76 + 4 * a) as f64).collect();
     let vox_offset = r.f32(108);
-    if !(vox_offset >= HEADER_SIZE as f32) || !vox_offset.is_finite() {
+    if !vox_offset.is_finite() || vox_offset < HEADER_SIZE as f32 {
         return Err(header_err(
             path,
             format!("vox_offset = {vox_offset}, expected at least 352"),

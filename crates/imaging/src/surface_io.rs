@@ -196,7 +196,7 @@ pub fn read_stl(path: &Path) -> Result<TriMesh, ImagingError> {
                 corners.push([xs[0], xs[1], xs[2]]);
             }
         }
-        if corners.len() % 3 != 0 {
+        if !corners.len().is_multiple_of(3) {
             return Err(bad("vertex count not a multiple of three"));
         }
     }

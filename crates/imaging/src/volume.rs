@@ -73,7 +73,7 @@ impl Affine {
     /// The inverse map, patient mm to voxel index; `None` when singular.
     pub fn inverse(&self) -> Option<Affine> {
         let d = self.det3();
-        if !(d.abs() > 1e-12) {
+        if d.is_nan() || d.abs() <= 1e-12 {
             return None;
         }
         let m = &self.m;

@@ -6,7 +6,11 @@ use maxillo_imaging::{marching_cubes, Affine, Volume};
 
 fn field(n: usize, h: f64, f: impl Fn([f64; 3]) -> f64) -> Volume {
     let o = -0.5 * h * (n - 1) as f64;
-    let a = Affine::from_axes([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [h; 3], [o; 3]);
+    let a = Affine::from_axes(
+        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        [h; 3],
+        [o; 3],
+    );
     let mut data = Vec::new();
     for k in 0..n {
         for j in 0..n {
@@ -35,7 +39,11 @@ fn taubin_smooths_without_shrinking() {
     };
     let s0 = spread(&m);
     taubin(&mut m, 10);
-    assert!((m.volume() / v0 - 1.0).abs() < 0.01, "volume {} vs {v0}", m.volume());
+    assert!(
+        (m.volume() / v0 - 1.0).abs() < 0.01,
+        "volume {} vs {v0}",
+        m.volume()
+    );
     assert!(spread(&m) < s0, "radius spread {} vs {s0}", spread(&m));
     assert_eq!(m.edge_stats().boundary, 0);
 }
@@ -46,7 +54,11 @@ fn decimation_keeps_a_closed_manifold() {
     let m = marching_cubes(&vol, 0.0);
     let target = m.triangles.len() / 10;
     let d = decimate(&m, target);
-    assert!(d.triangles.len() <= target + 2, "{} > {target}", d.triangles.len());
+    assert!(
+        d.triangles.len() <= target + 2,
+        "{} > {target}",
+        d.triangles.len()
+    );
     let s = d.edge_stats();
     assert_eq!((s.boundary, s.non_manifold, s.misoriented), (0, 0, 0));
     assert_eq!(d.euler_characteristic(), 2);

@@ -7,7 +7,9 @@ use std::process::Command;
 use maxillo_imaging::{dicom, nifti, ImagingError};
 
 fn python(script: &str, dir: &Path, extra: &[&str]) -> serde_like::Json {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/py").join(script);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/py")
+        .join(script);
     let out = Command::new("python3")
         .arg(&path)
         .arg(dir)
@@ -115,7 +117,13 @@ mod serde_like {
                 while *i < b.len() && !matches!(b[*i], ',' | ']' | '}') && !b[*i].is_whitespace() {
                     *i += 1;
                 }
-                Json::Num(b[start..*i].iter().collect::<String>().parse().expect("number"))
+                Json::Num(
+                    b[start..*i]
+                        .iter()
+                        .collect::<String>()
+                        .parse()
+                        .expect("number"),
+                )
             }
         }
     }
@@ -135,7 +143,11 @@ fn nibabel_sform_and_qform_files() {
         let ras = geo.get(key);
         for (i, j, k) in [(0, 0, 0), (4, 0, 0), (0, 3, 0), (1, 2, 2), (4, 3, 2)] {
             let hu = 10.0 * i as f64 + 100.0 * j as f64 + 1000.0 * k as f64 - 1024.0;
-            assert!((vol.get(i, j, k) as f64 - hu).abs() < 1e-3, "{file} HU at {:?}", (i, j, k));
+            assert!(
+                (vol.get(i, j, k) as f64 - hu).abs() < 1e-3,
+                "{file} HU at {:?}",
+                (i, j, k)
+            );
             // nibabel's RAS position, converted to LPS
             let idx = [i as f64, j as f64, k as f64, 1.0];
             let r: Vec<f64> = (0..3)
@@ -154,17 +166,30 @@ fn pydicom_series_with_shuffled_files() {
     let geo = python("write_dicom.py", dir.path(), &[]);
     let vol = dicom::read_series(dir.path(), None).unwrap();
     assert_eq!(vol.dims, [5, 4, 3]);
-    let (o, rd, cd, n) = (geo.get("origin").vec(), geo.get("row_dir").vec(), geo.get("col_dir").vec(), geo.get("normal").vec());
+    let (o, rd, cd, n) = (
+        geo.get("origin").vec(),
+        geo.get("row_dir").vec(),
+        geo.get("col_dir").vec(),
+        geo.get("normal").vec(),
+    );
     let sp = geo.get("spacing").vec();
     let dz = geo.get("dz").num();
     for (c, r, k) in [(0, 0, 0), (4, 0, 0), (0, 3, 1), (2, 1, 2), (4, 3, 2)] {
         let hu = 10.0 * c as f64 + 100.0 * r as f64 + 1000.0 * k as f64 - 1024.0;
-        assert!((vol.get(c, r, k) as f64 - hu).abs() < 1e-3, "HU at column {c} row {r} slice {k}");
+        assert!(
+            (vol.get(c, r, k) as f64 - hu).abs() < 1e-3,
+            "HU at column {c} row {r} slice {k}"
+        );
         let want: Vec<f64> = (0..3)
-            .map(|a| o[a] + c as f64 * sp[1] * rd[a] + r as f64 * sp[0] * cd[a] + k as f64 * dz * n[a])
+            .map(|a| {
+                o[a] + c as f64 * sp[1] * rd[a] + r as f64 * sp[0] * cd[a] + k as f64 * dz * n[a]
+            })
             .collect();
         let p = vol.position(c, r, k);
-        assert!(close(p, [want[0], want[1], want[2]], 1e-4), "{p:?} vs {want:?}");
+        assert!(
+            close(p, [want[0], want[1], want[2]], 1e-4),
+            "{p:?} vs {want:?}"
+        );
     }
 }
 
@@ -175,7 +200,9 @@ fn pydicom_two_series_must_be_chosen() {
     match dicom::read_series(dir.path(), None) {
         Err(ImagingError::SeveralSeries { series, .. }) => {
             assert_eq!(series.len(), 2);
-            assert!(series.iter().any(|s| s.contains("1.2.826.0.1.3680043.8.498.2")));
+            assert!(series
+                .iter()
+                .any(|s| s.contains("1.2.826.0.1.3680043.8.498.2")));
         }
         other => panic!("expected SeveralSeries, got {other:?}"),
     }

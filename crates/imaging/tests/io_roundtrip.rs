@@ -6,14 +6,28 @@ use maxillo_imaging::{marching_cubes, nifti, Affine, Volume};
 
 fn rotated(theta: f64) -> [[f64; 3]; 3] {
     let (c, s) = (theta.cos(), theta.sin());
-    [[c, s, 0.0], [-s * 0.9, c * 0.9, 0.43588989435], [s * 0.43588989435, -c * 0.43588989435, 0.9]]
+    [
+        [c, s, 0.0],
+        [-s * 0.9, c * 0.9, 0.43588989435],
+        [s * 0.43588989435, -c * 0.43588989435, 0.9],
+    ]
 }
 
 fn volumes() -> Vec<Volume> {
     let dims = [7, 6, 5];
-    let data: Vec<f32> = (0..7 * 6 * 5).map(|l| (l as f32 * 37.0) % 3000.0 - 1000.0).collect();
-    let id = Affine::from_axes([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [0.7, 0.8, 1.5], [-10.0, 20.0, -30.0]);
-    let flipped = Affine::from_axes([[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]], [0.5, 0.5, 2.0], [5.0, -5.0, 60.0]);
+    let data: Vec<f32> = (0..7 * 6 * 5)
+        .map(|l| (l as f32 * 37.0) % 3000.0 - 1000.0)
+        .collect();
+    let id = Affine::from_axes(
+        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        [0.7, 0.8, 1.5],
+        [-10.0, 20.0, -30.0],
+    );
+    let flipped = Affine::from_axes(
+        [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]],
+        [0.5, 0.5, 2.0],
+        [5.0, -5.0, 60.0],
+    );
     let oblique = Affine::from_axes(rotated(0.3), [0.9, 0.9, 1.2], [12.0, -40.0, 7.0]);
     [id, flipped, oblique]
         .into_iter()
@@ -67,7 +81,11 @@ fn dicom_round_trip_keeps_patient_positions() {
 #[test]
 fn stl_round_trip_shares_vertices() {
     let dims = [20, 20, 20];
-    let a = Affine::from_axes([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [1.0; 3], [-9.5; 3]);
+    let a = Affine::from_axes(
+        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        [1.0; 3],
+        [-9.5; 3],
+    );
     let mut data = Vec::new();
     for k in 0..20 {
         for j in 0..20 {

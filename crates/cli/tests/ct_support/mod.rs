@@ -75,7 +75,11 @@ pub fn stats(d: &[f64]) -> (f64, f64, f64) {
     let mut s = d.to_vec();
     s.sort_by(f64::total_cmp);
     let mean = s.iter().sum::<f64>() / s.len() as f64;
-    (mean, s[(0.95 * (s.len() - 1) as f64) as usize], s[s.len() - 1])
+    (
+        mean,
+        s[(0.95 * (s.len() - 1) as f64) as usize],
+        s[s.len() - 1],
+    )
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
