@@ -22,18 +22,33 @@ fn block(n: usize) -> Model {
     let mut step = Step::new_static("LOAD");
     for i in mesh.nodes_where(|p| p[2].abs() < 1e-9) {
         for dof in 0..3 {
-            step.prescribed.push(Prescribed { node: i, dof, value: 0.0 });
+            step.prescribed.push(Prescribed {
+                node: i,
+                dof,
+                value: 0.0,
+            });
         }
     }
     for (e, f) in mesh.faces_where(|p| (p[2] - 100.0).abs() < 1e-9) {
-        step.pressures.push(FacePressure { element: e, face: f, magnitude: 0.1 });
+        step.pressures.push(FacePressure {
+            element: e,
+            face: f,
+            magnitude: 0.1,
+        });
     }
     let ne = mesh.elements.len();
     Model {
         heading: format!("C3D8 block {n}^3"),
         mesh,
         materials: vec![Material::isotropic("STEEL", 210000.0, 0.3).unwrap()],
-        sections: vec![ElementSection { material: 0, orientation: None, thickness: 1.0 }; ne],
+        sections: vec![
+            ElementSection {
+                material: 0,
+                orientation: None,
+                thickness: 1.0
+            };
+            ne
+        ],
         steps: vec![step],
         ..Default::default()
     }
@@ -67,11 +82,21 @@ fn measure(dir: &Path, program: &str, args: &[&str]) -> (f64, Option<f64>, bool)
 }
 
 fn main() {
-    let sizes: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
-    let sizes = if sizes.is_empty() { vec![10, 20, 30] } else { sizes };
+    let sizes: Vec<usize> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    let sizes = if sizes.is_empty() {
+        vec![10, 20, 30]
+    } else {
+        sizes
+    };
     let maxillo = env!("CARGO_BIN_EXE_maxillo");
     let have_ccx = Command::new("ccx").arg("-v").output().is_ok();
-    println!("machine: {} threads", std::thread::available_parallelism().map_or(1, |n| n.get()));
+    println!(
+        "machine: {} threads",
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
     for n in sizes {
         let dir = std::env::temp_dir().join(format!("maxillo-bench-block-{n}"));
         let _ = std::fs::remove_dir_all(&dir);
@@ -81,12 +106,16 @@ fn main() {
         let (wall, peak, ok) = measure(&dir, maxillo, &["solve", "block.inp", "--out", "out"]);
         assert!(ok, "maxillo solve failed on N = {n}");
         let summary: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap()).unwrap();
+            serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap())
+                .unwrap();
         let s = &summary["steps"][0];
         let t = &s["time_s"];
         println!(
             "N = {n}: {} dofs, nnz(K) {}, nnz(L) {}, {:.1} GFLOP at {:.1} GFLOP/s",
-            s["dofs"], s["nonzeros"], s["factor_nonzeros"], s["factor_gflop"].as_f64().unwrap_or(0.0),
+            s["dofs"],
+            s["nonzeros"],
+            s["factor_nonzeros"],
+            s["factor_gflop"].as_f64().unwrap_or(0.0),
             s["factor_gflop_per_s"].as_f64().unwrap_or(0.0)
         );
         println!(
@@ -100,7 +129,10 @@ fn main() {
             summary["time_s"]["write"].as_f64().unwrap_or(0.0)
         );
         let fmt_peak = |p: Option<f64>| p.map_or("n/a".to_string(), |v| format!("{v:.0} MB"));
-        println!("  maxillo whole process: {wall:.2} s, peak {}", fmt_peak(peak));
+        println!(
+            "  maxillo whole process: {wall:.2} s, peak {}",
+            fmt_peak(peak)
+        );
         if have_ccx {
             let (cw, cp, cok) = measure(&dir, "ccx", &["-i", "block"]);
             if cok {
@@ -109,7 +141,10 @@ fn main() {
                     (Some(a), Some(b)) => format!("{:.2}", a / b),
                     _ => "n/a".into(),
                 };
-                println!("  ratio CalculiX/maxillo time {:.2}x; maxillo/CalculiX memory {mem_ratio}", cw / wall);
+                println!(
+                    "  ratio CalculiX/maxillo time {:.2}x; maxillo/CalculiX memory {mem_ratio}",
+                    cw / wall
+                );
             } else {
                 println!("  CalculiX failed on this deck");
             }

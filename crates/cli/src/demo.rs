@@ -43,37 +43,67 @@ pub fn slab_model() -> Result<Model> {
     let mesh = merge(&lower, &upper);
     let n_lower = lower.elements.len();
     let ne = mesh.elements.len();
-    let mut sections = vec![ElementSection { material: 0, orientation: None, thickness: 1.0 }; ne];
+    let mut sections = vec![
+        ElementSection {
+            material: 0,
+            orientation: None,
+            thickness: 1.0
+        };
+        ne
+    ];
     for s in sections.iter_mut().skip(n_lower) {
         s.material = 1;
     }
     let mut step = Step::new_static("INDENT");
     for n in mesh.nodes_where(|p| p[2].abs() < 1e-9) {
         for dof in 0..3 {
-            step.prescribed.push(Prescribed { node: n, dof, value: 0.0 });
+            step.prescribed.push(Prescribed {
+                node: n,
+                dof,
+                value: 0.0,
+            });
         }
     }
-    let indent = mesh.nodes_where(|p| (p[2] - 15.0).abs() < 1e-9 && ((p[0] - 20.0).powi(2) + (p[1] - 20.0).powi(2)).sqrt() <= 8.0);
+    let indent = mesh.nodes_where(|p| {
+        (p[2] - 15.0).abs() < 1e-9 && ((p[0] - 20.0).powi(2) + (p[1] - 20.0).powi(2)).sqrt() <= 8.0
+    });
     for &n in &indent {
-        step.prescribed.push(Prescribed { node: n, dof: 2, value: -1.0 });
+        step.prescribed.push(Prescribed {
+            node: n,
+            dof: 2,
+            value: -1.0,
+        });
     }
     let mut model = Model {
         heading: "two-layer soft-tissue slab, hexahedra and wedges, 1 mm indentation".into(),
         mesh,
-        materials: vec![Material::isotropic("HYPODERMIS", 0.015, 0.49)?, Material::isotropic("DERMIS", 0.0062, 0.49)?],
+        materials: vec![
+            Material::isotropic("HYPODERMIS", 0.015, 0.49)?,
+            Material::isotropic("DERMIS", 0.0062, 0.49)?,
+        ],
         sections,
         steps: vec![step],
         ..Default::default()
     };
-    model.element_sets.insert("LOWER".into(), (0..n_lower).collect());
-    model.element_sets.insert("UPPER".into(), (n_lower..ne).collect());
+    model
+        .element_sets
+        .insert("LOWER".into(), (0..n_lower).collect());
+    model
+        .element_sets
+        .insert("UPPER".into(), (n_lower..ne).collect());
     model.node_sets.insert("INDENT".into(), indent);
     Ok(model)
 }
 
 /// Joins two meshes, merging coincident nodes.
 fn merge(a: &Mesh, b: &Mesh) -> Mesh {
-    let key = |p: [f64; 3]| [(p[0] * 1e6).round() as i64, (p[1] * 1e6).round() as i64, (p[2] * 1e6).round() as i64];
+    let key = |p: [f64; 3]| {
+        [
+            (p[0] * 1e6).round() as i64,
+            (p[1] * 1e6).round() as i64,
+            (p[2] * 1e6).round() as i64,
+        ]
+    };
     let mut index = std::collections::BTreeMap::new();
     let mut out = Mesh::default();
     let mut map_nodes = |m: &Mesh, out: &mut Mesh| -> Vec<usize> {
@@ -108,7 +138,7 @@ pub fn run(args: &Args) -> Result<()> {
         out: args.out.join("square-block"),
         size: 40.0,
         divisions: 20,
-        force: 0.01,
+        force: 0.035,
         element: "CPE4".into(),
     })?;
     eprintln!("maxillo demo: two-layer slab deck through `maxillo solve`");
@@ -120,6 +150,7 @@ pub fn run(args: &Args) -> Result<()> {
         deck,
         out: slab_dir.join("result"),
         ordering: "auto".into(),
+        precision: "auto".into(),
         threads: None,
     })?;
     let summary = json!({
@@ -139,6 +170,10 @@ pub fn run(args: &Args) -> Result<()> {
         "wall_time_s": t0.elapsed().as_secs_f64(),
     });
     output::write_json(&args.out.join("summary.json"), &summary)?;
-    eprintln!("maxillo demo: done in {:.1} s; see {}", t0.elapsed().as_secs_f64(), args.out.display());
+    eprintln!(
+        "maxillo demo: done in {:.1} s; see {}",
+        t0.elapsed().as_secs_f64(),
+        args.out.display()
+    );
     Ok(())
 }

@@ -42,8 +42,9 @@ pub struct SquareBlockArgs {
     /// Elements per side.
     #[arg(long, default_value_t = 20)]
     pub divisions: usize,
-    /// Total downward force on the top edge, N (per mm of thickness).
-    #[arg(long, default_value_t = 0.01)]
+    /// Total downward force on the top edge, N (per mm of thickness); the default deforms
+    /// the soft case by about 10%, the paper's small-deformation limit.
+    #[arg(long, default_value_t = 0.035)]
     pub force: f64,
     /// Element type (plane strain): CPE4, CPE4H, CPE8, CPE8H, ...
     #[arg(long, default_value = "CPE4")]
@@ -89,7 +90,11 @@ pub fn square_block_model(args: &SquareBlockArgs, young_mpa: f64, poisson: f64) 
     if kind.shape.dim() != 2 {
         bail!("--element {} is not a plane element", args.element);
     }
-    if !(args.size > 0.0) || args.divisions == 0 || args.divisions > 2000 || !args.force.is_finite()
+    if args.size.is_nan()
+        || args.size <= 0.0
+        || args.divisions == 0
+        || args.divisions > 2000
+        || !args.force.is_finite()
     {
         bail!("--size must be > 0 and --divisions between 1 and 2000, --force finite");
     }
@@ -201,7 +206,10 @@ pub fn square_block(args: &SquareBlockArgs) -> Result<serde_json::Value> {
         &args.out.join("square_block.png"),
         &panels,
         2,
-        &format!("Soft square on a plane, {} N downward on top, plane strain, true scale (grey: reference)", args.force),
+        &format!(
+            "Soft square on a plane: plane strain, {} N on top, true scale (grey: reference)",
+            args.force
+        ),
     )?;
     let summary = json!({
         "example": "square-block",

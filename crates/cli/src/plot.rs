@@ -79,7 +79,7 @@ pub fn mesh_panels(path: &Path, panels: &[MeshPanel], columns: usize, title: &st
     let (cx, cy) = ((xmin + xmax) / 2.0, (ymin + ymax) / 2.0);
     png(path, (w, h), |root| {
         let (top, body) = root.split_vertically(50);
-        top.titled(title, ("sans-serif", 24))
+        top.titled(title, ("sans-serif", 20))
             .map_err(|e| anyhow!("{e}"))?;
         let areas = body.split_evenly((rows, columns));
         for (p, area) in panels.iter().zip(areas) {
@@ -119,12 +119,14 @@ pub fn mesh_panels(path: &Path, panels: &[MeshPanel], columns: usize, title: &st
 }
 
 /// One curve of a line plot.
+#[allow(dead_code)]
 pub struct Curve {
     pub label: String,
     pub points: Vec<(f64, f64)>,
 }
 
 /// A line plot with a legend.
+#[allow(dead_code)]
 pub fn lines(path: &Path, title: &str, xlabel: &str, ylabel: &str, curves: &[Curve]) -> Result<()> {
     let (mut xmin, mut xmax, mut ymin, mut ymax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for c in curves {
@@ -135,10 +137,10 @@ pub fn lines(path: &Path, title: &str, xlabel: &str, ylabel: &str, curves: &[Cur
             ymax = ymax.max(y);
         }
     }
-    if !(xmin < xmax) {
+    if xmin.is_nan() || xmin >= xmax {
         xmax = xmin + 1.0;
     }
-    if !(ymin < ymax) {
+    if ymin.is_nan() || ymin >= ymax {
         ymax = ymin + 1.0;
     }
     let pad = 0.05 * (ymax - ymin);

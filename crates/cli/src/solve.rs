@@ -10,7 +10,9 @@ use std::time::Instant;
 
 use anyhow::{anyhow, bail, Context, Result};
 use maxillo_fem::model::Procedure;
-use maxillo_fem::solve::linear::{solve_static, Options, OrderingChoice, StaticSolution};
+use maxillo_fem::solve::linear::{
+    solve_static, Options, OrderingChoice, PrecisionChoice, StaticSolution,
+};
 use maxillo_fem::solve::SolveError;
 use maxillo_io::deck::{self, Deck};
 use serde_json::json;
@@ -29,6 +31,10 @@ pub struct Args {
     /// Fill-reducing ordering: auto (nested dissection for 3D, minimum degree for 2D), amd, nd.
     #[arg(long, default_value = "auto")]
     pub ordering: String,
+    /// Factorization arithmetic: auto (mixed for 100k equations and more), double, mixed
+    /// (single-precision factor refined to double-precision accuracy).
+    #[arg(long, default_value = "auto")]
+    pub precision: String,
     /// Threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -82,7 +88,17 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
             args.deck.display()
         );
     }
-    let options = Options { ordering, threads };
+    let precision = match args.precision.to_ascii_lowercase().as_str() {
+        "auto" => PrecisionChoice::Auto,
+        "double" => PrecisionChoice::Double,
+        "mixed" => PrecisionChoice::Mixed,
+        other => bail!("--precision {other:?}: expected auto, double or mixed"),
+    };
+    let options = Options {
+        ordering,
+        precision,
+        threads,
+    };
     let mut solutions: Vec<StaticSolution> = Vec::new();
     for (i, step) in model.steps.iter().enumerate() {
         match &step.procedure {
@@ -153,6 +169,8 @@ fn summary(
                 "nonzeros": st.nonzeros,
                 "factor_nonzeros": st.factor_nonzeros,
                 "factor_gflop": st.factor_flops / 1e9,
+                "precision": st.precision,
+                "refinement_sweeps": st.refinements,
                 "factor_gflop_per_s": if tm.factor > 0.0 { st.factor_flops / tm.factor / 1e9 } else { 0.0 },
                 "max_displacement": umax,
                 "max_displacement_node": node,

@@ -9,7 +9,9 @@ fn maxillo() -> Command {
 }
 
 fn bench_deck(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../benchmarks/decks").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../benchmarks/decks")
+        .join(name)
 }
 
 const GOOD: &str = "*HEADING
@@ -53,8 +55,19 @@ fn run_deck(text: &str) -> (i32, String, PathBuf, tempfile::TempDir) {
     let deck = dir.path().join("deck.inp");
     std::fs::write(&deck, text).unwrap();
     let out = dir.path().join("out");
-    let o = maxillo().arg("solve").arg(&deck).arg("--out").arg(&out).output().unwrap();
-    (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into_owned(), out, dir)
+    let o = maxillo()
+        .arg("solve")
+        .arg(&deck)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+        out,
+        dir,
+    )
 }
 
 #[test]
@@ -64,22 +77,45 @@ fn a_good_deck_writes_all_outputs() {
     for f in ["displacements.csv", "result.vtu", "summary.json"] {
         assert!(out.join(f).exists(), "{f} missing");
     }
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["nodes"], 12);
     assert_eq!(summary["dofs"], 24);
-    assert!(summary["ignored_keywords"].as_array().unwrap().iter().any(|k| k.as_str().unwrap().contains("NODE PRINT")));
+    assert!(summary["ignored_keywords"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|k| k.as_str().unwrap().contains("NODE PRINT")));
     let csv = std::fs::read_to_string(out.join("displacements.csv")).unwrap();
     assert!(csv.starts_with("node,ux,uy,uz"));
 }
 
 #[test]
 fn benchmark_decks_through_the_binary_match_calculix() {
-    for name in ["cantilever_hex", "layered_slab_hexwedge", "tet10_block", "cook_membrane_ps_16", "square_block_seed_E6k_nu049"] {
+    for name in [
+        "cantilever_hex",
+        "layered_slab_hexwedge",
+        "tet10_block",
+        "cook_membrane_ps_16",
+        "square_block_seed_E6k_nu049",
+    ] {
         let dir = tempfile::tempdir().unwrap();
-        let o = maxillo().arg("solve").arg(bench_deck(&format!("{name}.inp"))).arg("--out").arg(dir.path()).output().unwrap();
-        assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
-        let ours = maxillo_io::csv::read_displacements(&dir.path().join("displacements.csv")).unwrap();
-        let ccx = maxillo_io::csv::read_displacements(&bench_deck(&format!("{name}.ccx.csv"))).unwrap();
+        let o = maxillo()
+            .arg("solve")
+            .arg(bench_deck(&format!("{name}.inp")))
+            .arg("--out")
+            .arg(dir.path())
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let ours =
+            maxillo_io::csv::read_displacements(&dir.path().join("displacements.csv")).unwrap();
+        let ccx =
+            maxillo_io::csv::read_displacements(&bench_deck(&format!("{name}.ccx.csv"))).unwrap();
         let (mut diff, mut scale): (f64, f64) = (0.0, 0.0);
         for (l, u) in &ccx {
             for k in 0..3 {
@@ -100,36 +136,63 @@ fn bad(text: &str, expect: &[&str]) {
     for e in expect {
         assert!(err.contains(e), "message {err:?} lacks {e:?}");
     }
-    assert!(!out.exists() || std::fs::read_dir(&out).unwrap().next().is_none(), "output written despite the error");
+    assert!(
+        !out.exists() || std::fs::read_dir(&out).unwrap().next().is_none(),
+        "output written despite the error"
+    );
 }
 
 #[test]
 fn missing_node_is_named_with_its_line() {
-    bad(&GOOD.replace("2, 2, 9, 10, 3,", "2, 2, 99, 10, 3,"), &["deck.inp:", "99"]);
+    bad(
+        &GOOD.replace("2, 2, 9, 10, 3,", "2, 2, 99, 10, 3,"),
+        &["deck.inp:", "99"],
+    );
 }
 
 #[test]
 fn duplicate_labels() {
-    bad(&GOOD.replace("12, 2, 1, 1\n", "12, 2, 1, 1\n12, 3, 1, 1\n"), &["deck.inp:", "12"]);
-    bad(&GOOD.replace("2, 2, 9, 10, 3, 6, 11, 12, 7", "1, 2, 9, 10, 3, 6, 11, 12, 7"), &["deck.inp:"]);
+    bad(
+        &GOOD.replace("12, 2, 1, 1\n", "12, 2, 1, 1\n12, 3, 1, 1\n"),
+        &["deck.inp:", "12"],
+    );
+    bad(
+        &GOOD.replace(
+            "2, 2, 9, 10, 3, 6, 11, 12, 7",
+            "1, 2, 9, 10, 3, 6, 11, 12, 7",
+        ),
+        &["deck.inp:"],
+    );
 }
 
 #[test]
 fn unknown_element_type() {
-    bad(&GOOD.replace("TYPE=C3D8,", "TYPE=C3D27,"), &["deck.inp:", "C3D27"]);
+    bad(
+        &GOOD.replace("TYPE=C3D8,", "TYPE=C3D27,"),
+        &["deck.inp:", "C3D27"],
+    );
 }
 
 #[test]
 fn undefined_set_and_material() {
-    bad(&GOOD.replace("FIXED, 1, 3", "NOSUCHSET, 1, 3"), &["deck.inp:", "NOSUCHSET"]);
-    bad(&GOOD.replace("MATERIAL=MAT", "MATERIAL=STEEL"), &["deck.inp:", "STEEL"]);
+    bad(
+        &GOOD.replace("FIXED, 1, 3", "NOSUCHSET, 1, 3"),
+        &["deck.inp:", "NOSUCHSET"],
+    );
+    bad(
+        &GOOD.replace("MATERIAL=MAT", "MATERIAL=STEEL"),
+        &["deck.inp:", "STEEL"],
+    );
 }
 
 #[test]
 fn non_numeric_and_nan_fields() {
     bad(&GOOD.replace("1000, 0.3", "1000, abc"), &["deck.inp:"]);
     bad(&GOOD.replace("11, 3, -1.0", "11, 3, NaN"), &["deck.inp:"]);
-    bad(&GOOD.replace("3, 1, 1, 0\n", "3, 1, inf, 0\n"), &["deck.inp:"]);
+    bad(
+        &GOOD.replace("3, 1, 1, 0\n", "3, 1, inf, 0\n"),
+        &["deck.inp:"],
+    );
 }
 
 #[test]
@@ -141,18 +204,36 @@ fn invalid_elastic_constants() {
 #[test]
 fn inverted_element_is_named_with_its_jacobian() {
     // Swap two nodes of element 2 so it is turned inside out.
-    bad(&GOOD.replace("2, 2, 9, 10, 3, 6, 11, 12, 7", "2, 6, 11, 12, 7, 2, 9, 10, 3"), &["deck.inp:", "element 2", "Jacobian"]);
+    bad(
+        &GOOD.replace(
+            "2, 2, 9, 10, 3, 6, 11, 12, 7",
+            "2, 6, 11, 12, 7, 2, 9, 10, 3",
+        ),
+        &["deck.inp:", "element 2", "Jacobian"],
+    );
 }
 
 #[test]
 fn zero_volume_element() {
-    bad(&GOOD.replace("9, 2, 0, 0\n10, 2, 1, 0\n11, 2, 0, 1\n12, 2, 1, 1", "9, 1, 0, 0\n10, 1, 1, 0\n11, 1, 0, 1\n12, 1, 1, 1"), &["element 2", "Jacobian"]);
+    bad(
+        &GOOD.replace(
+            "9, 2, 0, 0\n10, 2, 1, 0\n11, 2, 0, 1\n12, 2, 1, 1",
+            "9, 1, 0, 0\n10, 1, 1, 0\n11, 1, 0, 1\n12, 1, 1, 1",
+        ),
+        &["element 2", "Jacobian"],
+    );
 }
 
 #[test]
 fn no_constraints_names_the_free_motion() {
-    bad(&GOOD.replace("*BOUNDARY\nFIXED, 1, 3\n", ""), &["rigid-body", "translation along x"]);
-    bad(&GOOD.replace("FIXED, 1, 3", "FIXED, 1, 2"), &["translation along z"]);
+    bad(
+        &GOOD.replace("*BOUNDARY\nFIXED, 1, 3\n", ""),
+        &["rigid-body", "translation along x"],
+    );
+    bad(
+        &GOOD.replace("FIXED, 1, 3", "FIXED, 1, 2"),
+        &["translation along z"],
+    );
 }
 
 #[test]
@@ -164,13 +245,25 @@ fn truncated_file() {
 
 #[test]
 fn missing_include() {
-    bad(&GOOD.replace("*NSET, NSET=FIXED", "*INCLUDE, INPUT=nodes_that_are_not_there.inp\n*NSET, NSET=FIXED"), &["nodes_that_are_not_there.inp"]);
+    bad(
+        &GOOD.replace(
+            "*NSET, NSET=FIXED",
+            "*INCLUDE, INPUT=nodes_that_are_not_there.inp\n*NSET, NSET=FIXED",
+        ),
+        &["nodes_that_are_not_there.inp"],
+    );
 }
 
 #[test]
 fn missing_deck_file() {
     let dir = tempfile::tempdir().unwrap();
-    let o = maxillo().arg("solve").arg(dir.path().join("nope.inp")).arg("--out").arg(dir.path().join("out")).output().unwrap();
+    let o = maxillo()
+        .arg("solve")
+        .arg(dir.path().join("nope.inp"))
+        .arg("--out")
+        .arg(dir.path().join("out"))
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("nope.inp"));
     assert!(!dir.path().join("out").exists());

@@ -91,12 +91,27 @@ fn run_ccx(text: &str, dir: &Path) -> Displacements {
     blocks.last().unwrap().values.clone()
 }
 
+/// How the generated block is shaped.
+#[derive(Clone, Copy)]
+struct Shape {
+    /// A curved distortion (otherwise an affine one: parallelepiped elements).
+    curved: bool,
+    /// Section thickness of plane elements.
+    thickness: f64,
+}
+
+const CURVED: Shape = Shape {
+    curved: true,
+    thickness: 1.5,
+};
+
 /// A distorted block of `kind` with a clamped face, a prescribed displacement, a nodal
 /// force, a face pressure and gravity.
 fn generated_model(
     kind: ElementType,
     law: LinearElastic,
     orientation: Option<Orientation>,
+    shape: Shape,
 ) -> Model {
     let dim = kind.shape.dim();
     let mut mesh = generate::block(kind, [3, 2, 2], [3.0, 2.0, 2.0]);
@@ -106,10 +121,18 @@ fn generated_model(
     let top = mesh.faces_where(|p| (p[1] - 2.0).abs() < 1e-9);
     generate::map_coords(&mut mesh, |p| {
         let mut q = p;
-        q[0] += 0.1 * p[1] * p[1] - 0.05 * p[2];
-        q[1] += 0.08 * p[0] * (2.0 - p[0] / 3.0);
-        if dim == 3 {
-            q[2] += 0.06 * p[0] * p[1];
+        if shape.curved {
+            q[0] += 0.1 * p[1] * p[1] - 0.05 * p[2];
+            q[1] += 0.08 * p[0] * (2.0 - p[0] / 3.0);
+            if dim == 3 {
+                q[2] += 0.06 * p[0] * p[1];
+            }
+        } else {
+            q[0] += 0.2 * p[1] - 0.1 * p[2];
+            q[1] += 0.1 * p[0];
+            if dim == 3 {
+                q[2] += 0.05 * p[0] + 0.1 * p[1];
+            }
         }
         q
     });
@@ -166,7 +189,7 @@ fn generated_model(
             ElementSection {
                 material: 0,
                 orientation,
-                thickness: 1.5
+                thickness: shape.thickness
             };
             ne
         ],
@@ -175,9 +198,14 @@ fn generated_model(
     }
 }
 
-fn compare_generated(name: &str, law: LinearElastic, orientation: Option<Orientation>) -> f64 {
+fn compare_generated(
+    name: &str,
+    law: LinearElastic,
+    orientation: Option<Orientation>,
+    shape: Shape,
+) -> f64 {
     let kind = ElementType::from_abaqus(name).unwrap();
-    let model = generated_model(kind, law, orientation);
+    let model = generated_model(kind, law, orientation, shape);
     let text = deck::write::to_string(&model, &WriteOptions::default()).unwrap();
     // Round trip through our own reader: the same model solves to the same answer.
     let back = deck::parse_str(&text, "generated.inp").unwrap();
@@ -194,10 +222,15 @@ fn compare_generated(name: &str, law: LinearElastic, orientation: Option<Orienta
     rel
 }
 
+/// Element types whose formulation is the same in maxillo and CalculiX on any mesh.
 const SHARED: &[&str] = &[
-    "CPE3", "CPE4", "CPE6", "CPE8", "CPS3", "CPS4", "CPS6", "CPS8", "C3D4", "C3D10", "C3D6",
-    "C3D15", "C3D8", "C3D20", "C3D8I",
+    "CPE3", "CPE4", "CPE6", "CPE8", "C3D4", "C3D10", "C3D6", "C3D15", "C3D8", "C3D20",
 ];
+
+const STEEL: LinearElastic = LinearElastic::Isotropic {
+    young: 210.0,
+    poisson: 0.3,
+};
 
 #[test]
 fn generated_decks_match_calculix_isotropic() {
@@ -209,14 +242,7 @@ fn generated_decks_match_calculix_isotropic() {
     for name in SHARED {
         worst.push((
             name.to_string(),
-            compare_generated(
-                name,
-                LinearElastic::Isotropic {
-                    young: 210.0,
-                    poisson: 0.3,
-                },
-                None,
-            ),
+            compare_generated(name, STEEL, None, CURVED),
         ));
     }
     for (name, rel) in &worst {
@@ -240,15 +266,60 @@ fn generated_decks_match_calculix_orthotropic_with_orientation() {
         g23: 2.8,
     };
     let mut worst = Vec::new();
-    for name in ["C3D8", "C3D20", "C3D10", "C3D6", "CPE4", "CPS8"] {
+    for name in ["C3D8", "C3D20", "C3D10", "C3D6", "CPE4", "CPE8"] {
         let o = if name.starts_with("CP") {
             Orientation::rectangular([1.0, 0.6, 0.0], [-0.6, 1.0, 0.0])
         } else {
             Orientation::rectangular([1.0, 0.4, 0.2], [-0.3, 1.0, 0.5])
         };
-        worst.push((name, compare_generated(name, law, o)));
+        worst.push((name, compare_generated(name, law, o, CURVED)));
     }
     for (name, rel) in &worst {
         assert!(*rel < 1e-6, "{name}: {rel:e} vs ccx");
+    }
+}
+
+/// CalculiX's C3D8I leaves out Taylor's det J0 / det J factor on the incompatible modes
+/// (maxillo keeps it, so the element passes the patch test on any distortion); on
+/// parallelepipeds det J is constant and the two elements are the same.
+#[test]
+fn incompatible_modes_match_calculix_on_parallelepipeds() {
+    if !ccx_available() {
+        eprintln!("ccx not installed: skipping the on-the-spot CalculiX comparison");
+        return;
+    }
+    let affine = Shape {
+        curved: false,
+        thickness: 1.5,
+    };
+    let rel = compare_generated("C3D8I", STEEL, None, affine);
+    assert!(rel < 1e-6, "C3D8I: {rel:e} vs ccx");
+}
+
+/// CalculiX models a plane-stress element as a layer of 3D elements of the section's
+/// thickness with free faces; maxillo's CPS elements are exact plane stress. The answers
+/// differ by the 3D effect of the thickness, which vanishes as the layer gets thin.
+#[test]
+fn plane_stress_approaches_calculix_as_the_layer_thins() {
+    if !ccx_available() {
+        eprintln!("ccx not installed: skipping the on-the-spot CalculiX comparison");
+        return;
+    }
+    for name in ["CPS6", "CPS8"] {
+        let thick = compare_generated(name, STEEL, None, CURVED);
+        let thin = compare_generated(
+            name,
+            STEEL,
+            None,
+            Shape {
+                curved: true,
+                thickness: 0.01,
+            },
+        );
+        println!("{name}: difference {thick:.2e} at t = 1.5, {thin:.2e} at t = 0.01");
+        assert!(
+            thick < 0.05 && thin < 0.1 * thick,
+            "{name}: {thick:e} -> {thin:e}"
+        );
     }
 }

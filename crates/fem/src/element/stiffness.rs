@@ -289,6 +289,9 @@ impl StrainOperator {
         let mut g = DMatrix::zeros(6, ni);
         if let Some((j0inv, det0)) = &self.centre_jacobian {
             let dim = self.kind.shape.dim();
+            // Taylor's correction (det J0 / det J) makes the modes integrate to zero, so the
+            // element passes the patch test on distorted meshes. CalculiX's C3D8I omits it:
+            // the two agree exactly on parallelepipeds (constant det J).
             let scale = det0 / pg.detj;
             let mut dphi = Vec::with_capacity(dim);
             for k in 0..dim {

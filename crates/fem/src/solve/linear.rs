@@ -326,13 +326,22 @@ pub fn solve_static(
     })?;
     let t_assemble = t.elapsed().as_secs_f64();
 
+    let precision = match options.precision {
+        PrecisionChoice::Double => Precision::Double,
+        PrecisionChoice::Mixed => Precision::Mixed,
+        PrecisionChoice::Auto if n >= MIXED_PRECISION_EQUATIONS => Precision::Mixed,
+        PrecisionChoice::Auto => Precision::Double,
+    };
     let t = Instant::now();
     solver
-        .factor(&values)
+        .factor_with(&values, precision)
         .map_err(|e| singular_error(model, &dofs, e))?;
+    drop(values);
     let t_factor = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    solver.solve_in_place(&mut rhs);
+    let info = solver
+        .solve_refined(&mut rhs)
+        .map_err(|e| singular_error(model, &dofs, e))?;
     let t_solve = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
@@ -351,7 +360,9 @@ pub fn solve_static(
             ordering: ordering_name,
             precision: match info.precision {
                 Precision::Double => "double".into(),
-                Precision::Mixed => "mixed (single-precision factor, double-precision refinement)".into(),
+                Precision::Mixed => {
+                    "mixed (single-precision factor, double-precision refinement)".into()
+                }
             },
             refinements: info.refinements,
             timings: Timings {

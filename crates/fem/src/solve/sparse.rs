@@ -156,7 +156,6 @@ impl CholeskySolver {
         let symbolic =
             factorize_symbolic_cholesky(sym, Side::Upper, ord, CholeskySymbolicParams::default())
                 .map_err(|e| SparseError::Symbolic(format!("{e:?}")))?;
-        let l_values = vec![0.0; symbolic.len_val()];
         let par = if threads > 1 {
             Par::rayon(threads)
         } else {
@@ -165,8 +164,10 @@ impl CholeskySolver {
         Ok(CholeskySolver {
             pattern,
             symbolic,
-            l_values,
-            factored: false,
+            l_values: Vec::new(),
+            l_single: Vec::new(),
+            a_values: Vec::new(),
+            factored: Factored::None,
             par,
         })
     }
@@ -220,7 +221,11 @@ impl CholeskySolver {
     ///
     /// # Errors
     /// [`SparseError::NotPositiveDefinite`] when the double-precision factorization fails.
-    pub fn factor_with(&mut self, values: &[f64], precision: Precision) -> Result<Precision, SparseError> {
+    pub fn factor_with(
+        &mut self,
+        values: &[f64],
+        precision: Precision,
+    ) -> Result<Precision, SparseError> {
         self.factored = Factored::None;
         if precision == Precision::Mixed {
             let single: Vec<f32> = values.iter().map(|&v| v as f32).collect();
@@ -249,16 +254,34 @@ impl CholeskySolver {
         Ok(Precision::Double)
     }
 
-    fn numeric<T: faer::traits::RealField + Copy>(&self, l: &mut [T], values: &[T]) -> Result<(), SparseError> {
+    fn numeric<T: faer::traits::RealField + Copy>(
+        &self,
+        l: &mut [T],
+        values: &[T],
+    ) -> Result<(), SparseError> {
         let n = self.pattern.n;
-        let sym = SymbolicSparseColMatRef::new_checked(n, n, &self.pattern.col_ptr, None, &self.pattern.row_idx);
+        let sym = SymbolicSparseColMatRef::new_checked(
+            n,
+            n,
+            &self.pattern.col_ptr,
+            None,
+            &self.pattern.row_idx,
+        );
         let a = SparseColMatRef::new(sym, values);
-        let req = self.symbolic.factorize_numeric_llt_scratch::<T>(self.par, Default::default());
+        let req = self
+            .symbolic
+            .factorize_numeric_llt_scratch::<T>(self.par, Default::default());
         let mut mem = MemBuffer::new(req);
         let stack = MemStack::new(&mut mem);
-        let result =
-            self.symbolic
-                .factorize_numeric_llt(l, a, Side::Upper, LltRegularization::default(), self.par, stack, Default::default());
+        let result = self.symbolic.factorize_numeric_llt(
+            l,
+            a,
+            Side::Upper,
+            LltRegularization::default(),
+            self.par,
+            stack,
+            Default::default(),
+        );
         match result {
             Ok(_) => Ok(()),
             Err(faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }) => {
@@ -292,7 +315,10 @@ impl CholeskySolver {
     /// # Panics
     /// If no factorization succeeded yet, or `rhs` has the wrong length.
     pub fn solve_refined(&mut self, rhs: &mut [f64]) -> Result<SolveInfo, SparseError> {
-        assert!(self.factored != Factored::None, "solve before a successful factorization");
+        assert!(
+            self.factored != Factored::None,
+            "solve before a successful factorization"
+        );
         assert_eq!(rhs.len(), self.pattern.n);
         if self.factored == Factored::Double {
             self.triangular_solve(&self.l_values, rhs);
@@ -317,7 +343,11 @@ impl CholeskySolver {
             let rel = norm(&r) / bnorm;
             if rel < 1e-14 || (rel > 0.5 * best && best < 1e-12) {
                 rhs.copy_from_slice(&x);
-                return Ok(SolveInfo { precision: Precision::Mixed, refinements: sweep, residual: rel.min(best) });
+                return Ok(SolveInfo {
+                    precision: Precision::Mixed,
+                    refinements: sweep,
+                    residual: rel.min(best),
+                });
             }
             if rel > 0.5 * best {
                 stalls += 1;
@@ -341,7 +371,10 @@ impl CholeskySolver {
     /// If no double-precision factorization succeeded yet (use [`Self::solve_refined`] after
     /// a mixed-precision one), or `rhs` has the wrong length.
     pub fn solve_in_place(&self, rhs: &mut [f64]) {
-        assert!(self.factored == Factored::Double, "solve before a successful double-precision factorization");
+        assert!(
+            self.factored == Factored::Double,
+            "solve before a successful double-precision factorization"
+        );
         assert_eq!(rhs.len(), self.pattern.n);
         self.triangular_solve(&self.l_values, rhs);
     }
