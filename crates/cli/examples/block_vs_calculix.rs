@@ -1,7 +1,8 @@
 //! Whole-process benchmark: `maxillo solve` against CalculiX (`ccx`) on the same deck, a
 //! C3D8 block of N^3 elements (bottom clamped, uniform pressure on top).
 //!
-//! Run: `cargo bench -p maxillo --bench block_vs_calculix -- 10 20 30 40`
+//! Run: `cargo build --release -p maxillo && cargo run --release -p maxillo --example
+//! block_vs_calculix -- 10 20 30 40`
 //! Prints dofs, maxillo's time per phase (from its summary.json), whole-process wall time and
 //! peak memory of both programs (peak memory through `/usr/bin/time -v` when present), the
 //! ratios, and the factorization rate.
@@ -91,7 +92,15 @@ fn main() {
     } else {
         sizes
     };
-    let maxillo = env!("CARGO_BIN_EXE_maxillo");
+    // The binary sits beside the examples folder: target/release/{maxillo, examples/}.
+    let exe = std::env::current_exe().expect("the example knows where it runs from");
+    let maxillo = exe
+        .parent()
+        .and_then(|p| p.parent())
+        .map(|p| p.join("maxillo"))
+        .filter(|p| p.exists())
+        .expect("build the binary first: cargo build --release -p maxillo");
+    let maxillo = maxillo.to_str().expect("a UTF-8 path");
     let have_ccx = Command::new("ccx").arg("-v").output().is_ok();
     println!(
         "machine: {} threads",
