@@ -67,11 +67,96 @@ impl Default for Incrementation {
     }
 }
 
+/// Time incrementation of an implicit dynamic step, as on Abaqus/CalculiX `*DYNAMIC`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dynamic {
+    /// Initial (or, with `direct`, fixed) time increment.
+    pub initial: f64,
+    /// Step time.
+    pub total: f64,
+    pub minimum: f64,
+    pub maximum: f64,
+    /// `DIRECT`: fixed increments of size `initial`.
+    pub direct: bool,
+    /// HHT parameter `ALPHA`, in [-1/3, 0] (CalculiX's default -0.05); `beta = (1 - alpha)^2
+    /// / 4`, `gamma = 1/2 - alpha`. Zero is the trapezoidal rule.
+    pub alpha: f64,
+}
+
+impl Default for Dynamic {
+    fn default() -> Self {
+        Dynamic {
+            initial: 1.0,
+            total: 1.0,
+            minimum: 1e-5,
+            maximum: 1.0,
+            direct: false,
+            alpha: -0.05,
+        }
+    }
+}
+
 /// What a step computes.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Procedure {
     /// `*STATIC`.
     Static(Incrementation),
+    /// `*DYNAMIC` (implicit, HHT-alpha).
+    Dynamic(Dynamic),
+}
+
+/// Convergence and incrementation controls of a nonlinear step (Abaqus/CalculiX
+/// `*CONTROLS`; the defaults are theirs).
+///
+/// An iteration has converged when both
+/// `max |r| <= residual * q` (largest residual force component on a free dof, `q` the
+/// time-averaged mean magnitude of the nodal forces, `q_0` at the first increment when it is
+/// given) and `max |du| <= correction * max |Delta u|` (largest displacement correction
+/// against the largest displacement change of the increment) hold; where `q` is below
+/// `zero_flux * q_0`-ish noise (nothing loaded) the residual alone decides.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Controls {
+    /// `R_n^alpha`: residual tolerance relative to the average force (0.005).
+    pub residual: f64,
+    /// `C_n^alpha`: correction tolerance relative to the increment (0.01).
+    pub correction: f64,
+    /// `q_0^alpha`: initial value of the average force; 0 = from the first iteration.
+    pub initial_flux: f64,
+    /// `epsilon^alpha`: forces below `epsilon * q` count as zero (1e-5).
+    pub zero_flux: f64,
+    /// `I_0`: iterations after which divergence is checked (4).
+    pub divergence_check: usize,
+    /// `I_R`: iterations after which the convergence rate is checked (8).
+    pub rate_check: usize,
+    /// `I_C`: maximum iterations in an increment (16).
+    pub max_iterations: usize,
+    /// `I_G`: an increment that needs at most this many iterations, twice in a row, lets
+    /// the next one grow (4).
+    pub increase_below: usize,
+    /// `D_f`: cutback factor after a failed increment (0.25).
+    pub cutback: f64,
+    /// `D_d`: growth factor after easy increments (1.5).
+    pub growth: f64,
+    /// Line search on the Newton correction (on by default).
+    pub line_search: bool,
+}
+
+impl Default for Controls {
+    fn default() -> Self {
+        Controls {
+            residual: 0.005,
+            correction: 0.01,
+            initial_flux: 0.0,
+            zero_flux: 1e-5,
+            divergence_check: 4,
+            rate_check: 8,
+            max_iterations: 16,
+            increase_below: 4,
+            cutback: 0.25,
+            growth: 1.5,
+            line_search: true,
+        }
+    }
 }
 
 /// One analysis step with its complete set of boundary conditions and loads.
@@ -85,6 +170,8 @@ pub struct Step {
     pub nodal_loads: Vec<NodalLoad>,
     pub pressures: Vec<FacePressure>,
     pub gravity: Vec<Gravity>,
+    /// `*CONTROLS` in effect for the step.
+    pub controls: Controls,
 }
 
 impl Step {
@@ -98,6 +185,7 @@ impl Step {
             nodal_loads: Vec::new(),
             pressures: Vec::new(),
             gravity: Vec::new(),
+            controls: Controls::default(),
         }
     }
 }

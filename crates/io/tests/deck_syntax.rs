@@ -125,12 +125,16 @@ fn steps_propagate_and_op_new_replaces() {
     assert_eq!(s.len(), 3);
     assert_eq!(s[0].name, "first");
     assert_eq!(s[1].name, "Step-2");
-    let Procedure::Static(inc) = s[0].procedure;
+    let Procedure::Static(inc) = s[0].procedure else {
+        panic!("a static step")
+    };
     assert_eq!(
         (inc.initial, inc.total, inc.minimum, inc.maximum),
         (0.1, 1.0, 1e-6, 0.5)
     );
-    let Procedure::Static(inc) = s[1].procedure;
+    let Procedure::Static(inc) = s[1].procedure else {
+        panic!("a static step")
+    };
     assert!(inc.direct);
     // Step 1: model-data z on the bottom (4) + node 1 x, y.
     assert_eq!(s[0].prescribed.len(), 6);

@@ -6,6 +6,7 @@
 
 pub mod faces;
 pub mod mass;
+pub mod nonlinear;
 pub mod shape;
 pub mod stiffness;
 

@@ -1,12 +1,15 @@
 //! Solvers: orderings, sparse Cholesky, rigid-body checks, the linear static driver.
 
+pub mod dynamic;
 pub mod linear;
+pub mod newton;
 pub mod ordering;
 pub mod rigid;
 pub mod sparse;
 
 use thiserror::Error;
 
+use crate::element::nonlinear::NonlinearError;
 use crate::element::stiffness::ElementError;
 
 /// Why a model could not be solved. Entities are named by their user labels.
@@ -44,4 +47,33 @@ pub enum SolveError {
     Singular { node: u64, dof: usize },
     #[error("{0}")]
     Sparse(sparse::SparseError),
+    /// A finite-strain element that cannot be evaluated (not an inversion, which cuts the
+    /// increment back).
+    #[error("element {element} ({kind}): {source}")]
+    Nonlinear {
+        element: u64,
+        kind: String,
+        source: NonlinearError,
+    },
+    /// An increment failed and could not be cut back (at the minimum size, or `DIRECT`).
+    #[error("increment {increment} (from step time {time:.6e}, size {size:.3e}) did not converge and cannot be cut back below the minimum increment {minimum:.3e}: {reason}")]
+    NotConverged {
+        increment: usize,
+        /// Step time at the start of the failed increment.
+        time: f64,
+        size: f64,
+        minimum: f64,
+        reason: String,
+    },
+    /// An element turned inside out (det F <= 0) in an increment that could not be cut back.
+    #[error("element {element} ({kind}) inverted (det F = {det_f:.3e}) in increment {increment} (from step time {time:.6e}, size {size:.3e}); it cannot be cut back below the minimum increment {minimum:.3e}")]
+    Inverted {
+        element: u64,
+        kind: String,
+        det_f: f64,
+        increment: usize,
+        time: f64,
+        size: f64,
+        minimum: f64,
+    },
 }

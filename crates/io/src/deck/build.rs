@@ -11,7 +11,7 @@ use maxillo_fem::element::ElementType;
 use maxillo_fem::material::{Material, Orientation};
 use maxillo_fem::mesh::{Element, Mesh};
 use maxillo_fem::model::{
-    ElementSection, FacePressure, Gravity, Model, NodalLoad, Prescribed, Procedure, Step,
+    Controls, ElementSection, FacePressure, Gravity, Model, NodalLoad, Prescribed, Procedure, Step,
 };
 
 use super::error::DeckError;
@@ -114,6 +114,8 @@ pub(crate) struct StepState {
     pub nlgeom: bool,
     pub loads: Loads,
     pub renewed: Renewed,
+    /// `*CONTROLS` in effect.
+    pub controls: Controls,
 }
 
 /// The model data once resolved to indices.
@@ -154,6 +156,8 @@ pub(crate) struct Builder {
     pub step: Option<StepState>,
     /// What the previous step leaves in effect for the next.
     pub carried: Loads,
+    /// `*CONTROLS` in effect (carried from step to step until `RESET`).
+    pub controls: Controls,
     pub steps: Vec<Step>,
 }
 
@@ -411,7 +415,7 @@ impl Builder {
             file: state.loc.path(),
             line: state.loc.line,
             what: format!("step {}", state.name),
-            expected: "a procedure keyword (*STATIC) inside the step".into(),
+            expected: "a procedure keyword (*STATIC or *DYNAMIC) inside the step".into(),
         })?;
         let l = &state.loads;
         self.steps.push(Step {
@@ -446,6 +450,7 @@ impl Builder {
                     direction,
                 })
                 .collect(),
+            controls: state.controls,
         });
         self.carried = state.loads;
         Ok(())

@@ -9,8 +9,9 @@ use std::collections::BTreeMap;
 
 use maxillo_fem::element::faces::face_count;
 use maxillo_fem::element::ElementType;
-use maxillo_fem::material::{LinearElastic, Material, Orientation};
-use maxillo_fem::model::{Incrementation, Procedure};
+use maxillo_fem::material::hyperelastic::{HyperelasticLaw, MooneyRivlin, NeoHooke};
+use maxillo_fem::material::{LinearElastic, Material, Orientation, Rayleigh};
+use maxillo_fem::model::{Controls, Dynamic, Incrementation, Procedure};
 
 use super::build::{
     active_dofs, rotate, Builder, Distribution, Member, OrientationDef, PendingBoundary,
@@ -44,6 +45,8 @@ const KEYWORDS: &[(&str, Scope, Handler)] = &[
     ("MATERIAL", Scope::Model, material),
     ("ELASTIC", Scope::MaterialOption, elastic),
     ("DENSITY", Scope::MaterialOption, density),
+    ("HYPERELASTIC", Scope::MaterialOption, hyperelastic),
+    ("DAMPING", Scope::MaterialOption, damping),
     ("SOLID SECTION", Scope::Model, solid_section),
     ("ORIENTATION", Scope::Model, orientation),
     ("DISTRIBUTION", Scope::Model, distribution),
@@ -53,6 +56,8 @@ const KEYWORDS: &[(&str, Scope, Handler)] = &[
     ("DLOAD", Scope::History, dload),
     ("STEP", Scope::Any, step),
     ("STATIC", Scope::History, r#static),
+    ("DYNAMIC", Scope::History, dynamic),
+    ("CONTROLS", Scope::History, controls),
     ("END STEP", Scope::Any, end_step),
 ];
 
@@ -447,6 +452,85 @@ fn density(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
         return Err(block.data[0].bad_field(0, "a positive mass density"));
     }
     b.materials[m].density = Some(rho);
+    Ok(())
+}
+
+/// `*HYPERELASTIC, NEO HOOKE` (C10, D1) or `*HYPERELASTIC, MOONEY-RIVLIN` (C10, C01, D1),
+/// Abaqus's definitions; the constants are checked (C10 > 0, D1 >= 0, ...).
+fn hyperelastic(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
+    let Some(m) = b.current_material else {
+        return Err(block.misplaced("must follow a *MATERIAL"));
+    };
+    refuse(
+        block,
+        &[
+            "POLYNOMIAL",
+            "REDUCED POLYNOMIAL",
+            "OGDEN",
+            "ARRUDA-BOYCE",
+            "YEOH",
+            "VAN DER WAALS",
+            "MARLOW",
+            "USER",
+            "TEST DATA INPUT",
+        ],
+    )?;
+    if let Some(n) = block.value("N") {
+        if n.trim() != "1" {
+            return Err(block.unsupported(format!("N={n}")));
+        }
+    }
+    let name = b.materials[m].name.clone();
+    let material_error = |source| DeckError::Material {
+        file: block
+            .data
+            .first()
+            .map_or(block.loc.path(), |l| l.loc.path()),
+        line: block.data.first().map_or(block.loc.line, |l| l.loc.line),
+        source,
+    };
+    let law = if block.flag("MOONEY-RIVLIN") {
+        let v = constants(block, 3, "C10, C01, D1")?;
+        HyperelasticLaw::MooneyRivlin(
+            MooneyRivlin::new(&name, v[0], v[1], v[2]).map_err(material_error)?,
+        )
+    } else if block.flag("NEO HOOKE") {
+        let v = constants(block, 2, "C10, D1")?;
+        HyperelasticLaw::NeoHooke(NeoHooke::new(&name, v[0], v[1]).map_err(material_error)?)
+    } else {
+        return Err(block.unsupported(
+            "a law other than NEO HOOKE or MOONEY-RIVLIN (give one of them as a parameter)",
+        ));
+    };
+    let material = &mut b.materials[m];
+    if material.hyperelastic.is_some() {
+        return Err(DeckError::Duplicate {
+            file: block.loc.path(),
+            line: block.loc.line,
+            what: "*HYPERELASTIC of material",
+            label: material.name.clone(),
+            first: b.material_locs[m].to_string(),
+        });
+    }
+    material.hyperelastic = Some(law);
+    Ok(())
+}
+
+/// `*DAMPING, ALPHA=a, BETA=b`: Rayleigh damping `C = a M + b K` of the material.
+fn damping(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
+    let Some(m) = b.current_material else {
+        return Err(block.misplaced("must follow a *MATERIAL"));
+    };
+    refuse(block, &["STRUCTURAL", "COMPOSITE"])?;
+    let mut d = Rayleigh::default();
+    for (key, v) in [("ALPHA", &mut d.alpha), ("BETA", &mut d.beta)] {
+        if let Some(text) = block.value(key) {
+            *v = parse_f64(text)
+                .filter(|x| *x >= 0.0)
+                .ok_or_else(|| block.bad_param(key, text, "a non-negative number"))?;
+        }
+    }
+    b.materials[m].damping = Some(d);
     Ok(())
 }
 
@@ -876,6 +960,7 @@ fn step(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
         nlgeom,
         loads: b.carried.clone(),
         renewed: Renewed::default(),
+        controls: b.controls,
     });
     Ok(())
 }
@@ -913,6 +998,135 @@ fn r#static(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
         }
     }
     step.procedure = Some(Procedure::Static(inc));
+    Ok(())
+}
+
+/// `*DYNAMIC[, ALPHA=a][, DIRECT]` with `initial, total, minimum, maximum`: implicit HHT.
+fn dynamic(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
+    let Some(step) = &mut b.step else {
+        return Err(block.misplaced("must be inside *STEP ... *END STEP"));
+    };
+    if step.procedure.is_some() {
+        return Err(block.misplaced("a step has one procedure"));
+    }
+    refuse(block, &["EXPLICIT", "SUBSPACE PROJECTION", "HAFTOL"])?;
+    let _ = block.value("SOLVER");
+    let mut d = Dynamic {
+        direct: block.flag("DIRECT"),
+        ..Dynamic::default()
+    };
+    if let Some(text) = block.value("ALPHA") {
+        d.alpha = parse_f64(text)
+            .filter(|a| (-1.0 / 3.0 - 1e-12..=0.0).contains(a))
+            .ok_or_else(|| block.bad_param("ALPHA", text, "a number in [-1/3, 0]"))?;
+    }
+    let line = block.require_data("a line: initial increment, step time, minimum, maximum")?;
+    let line = &line[0];
+    if line.fields.len() > 4 {
+        return Err(field_count(
+            line,
+            "at most 4: initial increment, step time, minimum, maximum",
+        ));
+    }
+    let expected = "a positive time";
+    d.initial = line.f64(0, expected)?;
+    d.total = line.f64_or(1, d.initial, expected)?;
+    d.minimum = line.f64_or(2, d.initial * 1e-5, expected)?;
+    d.maximum = line.f64_or(3, d.total, expected)?;
+    for (k, v) in [d.initial, d.total, d.minimum, d.maximum]
+        .into_iter()
+        .enumerate()
+    {
+        if v <= 0.0 {
+            return Err(line.bad_field(k, expected));
+        }
+    }
+    step.procedure = Some(Procedure::Dynamic(d));
+    Ok(())
+}
+
+/// `*CONTROLS, PARAMETERS=FIELD` (R_n, C_n, q_0, q_u, R_p, epsilon, ...),
+/// `PARAMETERS=TIME INCREMENTATION` (I_0, I_R, I_P, I_C, I_L, I_G, ...; then D_f, D_C, D_B,
+/// D_A, D_S, D_H, D_D on a second line) or `*CONTROLS, RESET`. They stay in effect for the
+/// following steps until reset.
+fn controls(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
+    if block.flag("RESET") {
+        b.controls = Controls::default();
+    }
+    let mut c = b.controls;
+    match block
+        .value("PARAMETERS")
+        .map(str::to_ascii_uppercase)
+        .as_deref()
+    {
+        None if block.flag("RESET") => {}
+        Some("FIELD") => {
+            if let Some(f) = block.value("FIELD") {
+                if !f.eq_ignore_ascii_case("DISPLACEMENT") {
+                    return Err(block.unsupported(format!("FIELD={f}")));
+                }
+            }
+            let line =
+                block.require_data("a line: R_n, C_n, q_0, q_u, R_p, epsilon, C_epsilon, R_l")?;
+            let line = &line[0];
+            let expected = "a positive tolerance";
+            let get = |k: usize, default: f64| -> Result<f64, DeckError> {
+                let v = line.f64_or(k, default, expected)?;
+                if v < 0.0 || (k < 2 && v == 0.0) {
+                    return Err(line.bad_field(k, expected));
+                }
+                Ok(v)
+            };
+            c.residual = get(0, c.residual)?;
+            c.correction = get(1, c.correction)?;
+            c.initial_flux = get(2, c.initial_flux)?;
+            c.zero_flux = get(5, c.zero_flux)?;
+        }
+        Some("TIME INCREMENTATION") => {
+            let data = block.require_data("a line: I_0, I_R, I_P, I_C, I_L, I_G, I_S, I_A")?;
+            let line = &data[0];
+            let count = |k: usize, default: usize| -> Result<usize, DeckError> {
+                match line.get(k) {
+                    None => Ok(default),
+                    Some(_) => line
+                        .label(k, "a positive number of iterations")
+                        .map(|v| v as usize),
+                }
+            };
+            c.divergence_check = count(0, c.divergence_check)?;
+            c.rate_check = count(1, c.rate_check)?;
+            c.max_iterations = count(3, c.max_iterations)?;
+            c.increase_below = count(5, c.increase_below)?;
+            if let Some(second) = data.get(1) {
+                let v = second.f64_or(0, c.cutback, "a factor in (0, 1)")?;
+                if !(v > 0.0 && v < 1.0) {
+                    return Err(second.bad_field(0, "a factor in (0, 1)"));
+                }
+                c.cutback = v;
+                let g = second.f64_or(6, c.growth, "a factor > 1")?;
+                if g <= 1.0 {
+                    return Err(second.bad_field(6, "a factor > 1"));
+                }
+                c.growth = g;
+            }
+        }
+        Some("LINE SEARCH") => {
+            let line = block.require_data("a line: N_ls, ...")?;
+            c.line_search = line[0].f64_or(0, 5.0, "a number of line-search iterations")? > 0.0;
+        }
+        Some(other) => return Err(block.unsupported(format!("PARAMETERS={other}"))),
+        None => {
+            return Err(block.bad_param(
+                "PARAMETERS",
+                "",
+                "FIELD, TIME INCREMENTATION or LINE SEARCH",
+            ))
+        }
+    }
+    b.controls = c;
+    if let Some(step) = &mut b.step {
+        step.controls = c;
+    }
     Ok(())
 }
 

@@ -206,6 +206,22 @@ pub fn to_string(model: &Model, options: &WriteOptions) -> Result<String, WriteE
                     num(inc.maximum)
                 );
             }
+            Procedure::Dynamic(d) => {
+                let _ = writeln!(
+                    out,
+                    "*DYNAMIC, ALPHA={}{}",
+                    num(d.alpha),
+                    if d.direct { ", DIRECT" } else { "" }
+                );
+                let _ = writeln!(
+                    out,
+                    "{}, {}, {}, {}",
+                    num(d.initial),
+                    num(d.total),
+                    num(d.minimum),
+                    num(d.maximum)
+                );
+            }
         }
         if !step.prescribed.is_empty() {
             let _ = writeln!(out, "*BOUNDARY, OP=NEW");

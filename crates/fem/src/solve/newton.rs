@@ -1,0 +1,831 @@
+//! Nonlinear static solver: load incrementation with automatic cutback, Newton-Raphson with
+//! line search, geometric nonlinearity (`*STEP, NLGEOM`) through the total-Lagrangian
+//! elements of [`crate::element::nonlinear`].
+//!
+//! **Incrementation** follows Abaqus's `*STATIC`: the step fraction advances by `initial`,
+//! grows by `Controls::growth` after two consecutive increments that needed at most
+//! `Controls::increase_below` iterations (never beyond `maximum`), and is cut back by
+//! `Controls::cutback` when an increment fails (divergence, too many iterations, an inverted
+//! element, a tangent that is not positive definite). Below `minimum` the step stops with
+//! [`SolveError::NotConverged`] or [`SolveError::Inverted`]. `DIRECT` uses fixed increments
+//! of `initial` and never cuts back. Prescribed displacements and loads move linearly from
+//! their values at the start of the step to the step's values with the step fraction.
+//!
+//! **Newton.** Each iteration solves `K_T du = r` with `r = f_ext - f_int` on the free dofs;
+//! the first iteration of an increment also applies the increment of the prescribed
+//! displacements through `-K_fc du_c`. Convergence (see [`Controls`]): the largest residual
+//! component `max |r| <= R_n q` and the largest correction `max |du| <= C_n max |Delta u|`,
+//! where `q` is the mean magnitude of the nonzero nodal forces (time-averaged over the
+//! increments of the step, as Abaqus does) and `Delta u` the displacement change of the
+//! increment; when `max |r| <= epsilon q` the residual alone suffices. The divergence check
+//! (after `I_0` iterations) fails an increment whose residual grew twice in a row.
+//!
+//! **Line search.** When the full correction raises the residual's projection on it
+//! (`|du . r(u + du)| > 0.5 |du . r(u)|`) or inverts an element, the step length is found
+//! by secant/backtracking search (at most 5 residual evaluations, `eta` in [0.05, 1]).
+//!
+//! The sparsity pattern, ordering and symbolic factorization are computed once per run
+//! ([`System::new`]) and reused by every iteration, increment and step.
+
+use std::time::Instant;
+
+use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
+
+use super::linear::{self, Options};
+use super::rigid;
+use super::sparse::{CholeskySolver, SymmetricPattern};
+use super::SolveError;
+use crate::assembly::{Dof, DofMap};
+use crate::element::nonlinear::{self as nl, NonlinearError, StVenantKirchhoff};
+use crate::material::hyperelastic::{Hyperelastic, HyperelasticLaw};
+use crate::model::{Controls, Incrementation, Model, Step};
+
+/// The finite-strain law of an element: its `*HYPERELASTIC` law, or St. Venant-Kirchhoff
+/// from its `*ELASTIC` constants (rotated to the element's orientation).
+#[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)] // built per element evaluation, never stored
+pub enum ElementLaw<'a> {
+    Hyperelastic(&'a HyperelasticLaw),
+    StVenantKirchhoff(StVenantKirchhoff),
+}
+
+impl ElementLaw<'_> {
+    /// The law as a trait object.
+    pub fn law(&self) -> &dyn Hyperelastic {
+        match self {
+            ElementLaw::Hyperelastic(l) => *l,
+            ElementLaw::StVenantKirchhoff(l) => l,
+        }
+    }
+}
+
+/// The finite-strain law of element `e`.
+///
+/// # Errors
+/// [`SolveError::NoElastic`] when the material has neither `*HYPERELASTIC` nor `*ELASTIC`.
+pub fn element_law(model: &Model, e: usize) -> Result<ElementLaw<'_>, SolveError> {
+    let mat = model.material_of(e);
+    match &mat.hyperelastic {
+        Some(h) => Ok(ElementLaw::Hyperelastic(h)),
+        None => Ok(ElementLaw::StVenantKirchhoff(StVenantKirchhoff::new(
+            linear::element_material(model, e)?,
+        ))),
+    }
+}
+
+/// One converged increment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IncrementRecord {
+    /// 1-based, over the step.
+    pub number: usize,
+    /// Step time (static: the step fraction times the step's total) at the end.
+    pub time: f64,
+    /// Size of the increment (same unit as `time`).
+    pub size: f64,
+    /// Newton iterations (linear solves).
+    pub iterations: usize,
+    /// Failed attempts cut back before this increment converged.
+    pub cutbacks: usize,
+    /// `max |r| / q` after each iteration.
+    pub residuals: Vec<f64>,
+    /// `max |du| / max |Delta u|` of each iteration.
+    pub corrections: Vec<f64>,
+}
+
+/// Wall time by phase, seconds, summed over a step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct NonlinearTimings {
+    pub order: f64,
+    pub symbolic: f64,
+    pub assemble: f64,
+    pub factor: f64,
+    pub solve: f64,
+}
+
+/// The result of a nonlinear static step. Vectors are indexed by global dof.
+#[derive(Clone, Debug)]
+pub struct NonlinearSolution {
+    pub dpn: usize,
+    pub u: Vec<f64>,
+    /// Reaction forces `f_int - f_ext` at prescribed dofs (zero elsewhere).
+    pub reactions: Vec<f64>,
+    /// External forces at the end of the step (full dof vector).
+    pub f_ext: Vec<f64>,
+    pub increments: Vec<IncrementRecord>,
+    pub equations: usize,
+    pub nonzeros: usize,
+    pub factor_nonzeros: usize,
+    pub ordering: String,
+    pub timings: NonlinearTimings,
+}
+
+/// Why an increment attempt failed (internal; becomes a cutback or an error).
+#[derive(Clone, Debug)]
+pub(crate) enum Failure {
+    Inverted { element: usize, det_f: f64 },
+    Diverged,
+    TooManyIterations(usize),
+    NotPositiveDefinite,
+    Fatal(SolveError),
+}
+
+impl Failure {
+    pub(crate) fn describe(&self, model: &Model) -> String {
+        match self {
+            Failure::Inverted { element, det_f } => format!(
+                "element {} inverted (det F = {det_f:.3e})",
+                model.mesh.elements[*element].label
+            ),
+            Failure::Diverged => "the Newton iterations diverged".into(),
+            Failure::TooManyIterations(n) => format!("no convergence in {n} iterations"),
+            Failure::NotPositiveDefinite => {
+                "the tangent stiffness is not positive definite (instability)".into()
+            }
+            Failure::Fatal(e) => e.to_string(),
+        }
+    }
+}
+
+/// The assembled state at one displacement.
+pub(crate) struct Assembled {
+    /// Internal forces, full dof vector.
+    pub f_int: Vec<f64>,
+    /// `K_fc du_c` on the free equations (the coupling to prescribed increments).
+    pub kfix: Vec<f64>,
+}
+
+/// Everything reused across iterations, increments and steps: the dof numbering (one set of
+/// prescribed dofs), the symbolic factorization and the element laws.
+pub struct System<'m> {
+    pub model: &'m Model,
+    pub dofs: DofMap,
+    pub(crate) solver: CholeskySolver,
+    pub(crate) pattern: SymmetricPattern,
+    pub(crate) values: Vec<f64>,
+    pub nlgeom: bool,
+    pub ordering: String,
+    pub timings: NonlinearTimings,
+}
+
+const BATCH: usize = 2048;
+
+impl<'m> System<'m> {
+    /// Numbers the dofs (the prescribed dofs of `step`), checks the elements and rigid-body
+    /// supports, and analyses the sparsity pattern once.
+    ///
+    /// # Errors
+    /// [`SolveError`] for an invalid element, a free rigid-body motion or a failed symbolic
+    /// analysis.
+    pub fn new(
+        model: &'m Model,
+        step: &Step,
+        nlgeom: bool,
+        options: &Options,
+    ) -> Result<Self, SolveError> {
+        linear::check_elements(model)?;
+        let dpn = model.dofs_per_node();
+        let prescribed = linear::prescribed_of(model, step);
+        let dofs = DofMap::new(&model.mesh, dpn, &prescribed);
+        let fixed: Vec<usize> = dofs.fixed.iter().map(|&(g, _)| g).collect();
+        if let Some(free) = rigid::free_rigid_motion(&model.mesh, dpn, &fixed) {
+            return Err(SolveError::RigidBody {
+                motions: free.motions.join(", "),
+                node: free.node_label,
+                part_nodes: free.part_nodes,
+            });
+        }
+        let (solver, ordering, t_order, t_symbolic) = linear::analyse(model, &dofs, options)?;
+        let pattern = solver.pattern().clone();
+        let values = vec![0.0; pattern.nnz()];
+        Ok(System {
+            model,
+            dofs,
+            solver,
+            pattern,
+            values,
+            nlgeom,
+            ordering,
+            timings: NonlinearTimings {
+                order: t_order,
+                symbolic: t_symbolic,
+                ..NonlinearTimings::default()
+            },
+        })
+    }
+
+    /// True when `step` prescribes exactly the dofs this system was numbered for.
+    pub fn same_constraints(&self, step: &Step) -> bool {
+        let dpn = self.dofs.dpn;
+        let mut mine: Vec<usize> = self.dofs.fixed.iter().map(|&(g, _)| g).collect();
+        let mut theirs: Vec<usize> = linear::prescribed_of(self.model, step)
+            .iter()
+            .map(|&(n, d, _)| n * dpn + d)
+            .filter(|&g| !matches!(self.dofs.dofs[g], Dof::Unused))
+            .collect();
+        mine.sort_unstable();
+        theirs.sort_unstable();
+        theirs.dedup();
+        mine == theirs
+    }
+
+    fn element_error(&self, e: usize, err: NonlinearError) -> Failure {
+        match err {
+            NonlinearError::Inverted { det_f, .. } => Failure::Inverted { element: e, det_f },
+            other => {
+                let el = &self.model.mesh.elements[e];
+                Failure::Fatal(SolveError::Nonlinear {
+                    element: el.label,
+                    kind: el.kind.name(),
+                    source: other,
+                })
+            }
+        }
+    }
+
+    /// Element internal force and (optionally) tangent at the full displacement `u`.
+    pub(crate) fn element(
+        &self,
+        e: usize,
+        u: &[f64],
+        tangent: bool,
+    ) -> Result<(Vec<f64>, Option<DMatrix<f64>>), Failure> {
+        let model = self.model;
+        let el = &model.mesh.elements[e];
+        let gd = self.dofs.element_dofs(&el.nodes);
+        let ue: Vec<f64> = gd.iter().map(|&g| u[g]).collect();
+        if self.nlgeom {
+            let law = element_law(model, e).map_err(Failure::Fatal)?;
+            let coords = model.mesh.element_coords(e);
+            let r = nl::response(
+                el.kind,
+                &coords,
+                model.sections[e].thickness,
+                law.law(),
+                &ue,
+                tangent,
+            )
+            .map_err(|err| self.element_error(e, err))?;
+            Ok((r.force.as_slice().to_vec(), r.tangent))
+        } else {
+            let k = linear::element_stiffness(model, e).map_err(Failure::Fatal)?;
+            let f = &k * DVector::from_vec(ue);
+            Ok((f.as_slice().to_vec(), tangent.then_some(k)))
+        }
+    }
+
+    /// The element tangent at zero displacement (the small-strain stiffness).
+    pub(crate) fn initial_stiffness(&self, e: usize) -> Result<DMatrix<f64>, Failure> {
+        let u = vec![0.0; self.dofs.dofs.len()];
+        self.element(e, &u, true)
+            .map(|(_, k)| k.unwrap_or_else(|| DMatrix::zeros(0, 0)))
+    }
+
+    /// Assembles the internal forces at `u` (full dof vector) and, when `tangent`, the
+    /// free-free tangent into `self.values`; `dfix` (full vector, or `None`) is an increment
+    /// of the prescribed dofs whose coupling `K_fc dfix` is returned on the free equations.
+    pub(crate) fn assemble(
+        &mut self,
+        u: &[f64],
+        tangent: bool,
+        dfix: Option<&[f64]>,
+    ) -> Result<Assembled, Failure> {
+        let t = Instant::now();
+        let ne = self.model.mesh.elements.len();
+        let mut f_int = vec![0.0; self.dofs.dofs.len()];
+        let mut kfix = vec![0.0; self.dofs.num_equations()];
+        let mut values = std::mem::take(&mut self.values);
+        if tangent {
+            values.iter_mut().for_each(|v| *v = 0.0);
+        }
+        let mut start = 0;
+        let mut result = Ok(());
+        while start < ne && result.is_ok() {
+            let end = (start + BATCH).min(ne);
+            let parts: Vec<Result<(Vec<f64>, Option<DMatrix<f64>>), Failure>> = (start..end)
+                .into_par_iter()
+                .map(|e| self.element(e, u, tangent))
+                .collect();
+            for (offset, part) in parts.into_iter().enumerate() {
+                let (fe, ke) = match part {
+                    Ok(p) => p,
+                    Err(f) => {
+                        result = Err(f);
+                        break;
+                    }
+                };
+                let e = start + offset;
+                let gd = self.dofs.element_dofs(&self.model.mesh.elements[e].nodes);
+                for (a, &g) in gd.iter().enumerate() {
+                    f_int[g] += fe[a];
+                }
+                if let Some(k) = ke {
+                    self.scatter(&gd, &k, dfix, &mut values, &mut kfix);
+                }
+            }
+            start = end;
+        }
+        self.values = values;
+        self.timings.assemble += t.elapsed().as_secs_f64();
+        result.map(|_| Assembled { f_int, kfix })
+    }
+
+    fn scatter(
+        &self,
+        gd: &[usize],
+        k: &DMatrix<f64>,
+        dfix: Option<&[f64]>,
+        values: &mut [f64],
+        kfix: &mut [f64],
+    ) {
+        for (q, &gq) in gd.iter().enumerate() {
+            match self.dofs.dofs[gq] {
+                Dof::Free(col) => {
+                    for (p, &gp) in gd.iter().enumerate() {
+                        if let Dof::Free(row) = self.dofs.dofs[gp] {
+                            if row <= col {
+                                if let Some(pos) = self.pattern.position(row, col) {
+                                    values[pos] += k[(p, q)];
+                                }
+                            }
+                        }
+                    }
+                }
+                Dof::Fixed(_) => {
+                    let d = dfix.map_or(0.0, |d| d[gq]);
+                    if d != 0.0 {
+                        for (p, &gp) in gd.iter().enumerate() {
+                            if let Dof::Free(row) = self.dofs.dofs[gp] {
+                                kfix[row] += k[(p, q)] * d;
+                            }
+                        }
+                    }
+                }
+                Dof::Unused => {}
+            }
+        }
+    }
+
+    /// Assembles a constant element matrix (mass, damping) over the free-free pattern.
+    pub(crate) fn assemble_matrix(
+        &self,
+        element: impl Fn(usize) -> Result<DMatrix<f64>, Failure> + Sync,
+    ) -> Result<Vec<f64>, Failure> {
+        let mut values = vec![0.0; self.pattern.nnz()];
+        let mut dummy = vec![0.0; self.dofs.num_equations()];
+        let mats: Vec<Result<DMatrix<f64>, Failure>> = (0..self.model.mesh.elements.len())
+            .into_par_iter()
+            .map(&element)
+            .collect();
+        for (e, m) in mats.into_iter().enumerate() {
+            let m = m?;
+            let gd = self.dofs.element_dofs(&self.model.mesh.elements[e].nodes);
+            self.scatter(&gd, &m, None, &mut values, &mut dummy);
+        }
+        Ok(values)
+    }
+
+    /// Factors `values` (the free-free matrix in this system's pattern).
+    pub(crate) fn factor(&mut self, values: Option<&[f64]>) -> Result<(), Failure> {
+        let t = Instant::now();
+        let r = match values {
+            Some(v) => self.solver.factor(v),
+            None => self.solver.factor(&self.values),
+        };
+        self.timings.factor += t.elapsed().as_secs_f64();
+        r.map_err(|_| Failure::NotPositiveDefinite)
+    }
+
+    pub(crate) fn solve(&mut self, rhs: &mut [f64]) {
+        let t = Instant::now();
+        self.solver.solve_in_place(rhs);
+        self.timings.solve += t.elapsed().as_secs_f64();
+    }
+
+    /// Free-equation values of a full dof vector.
+    pub(crate) fn free(&self, full: &[f64]) -> Vec<f64> {
+        self.dofs.equations.iter().map(|&g| full[g]).collect()
+    }
+}
+
+/// Mean magnitude of the nonzero entries (relative to the largest) of `f` on used dofs.
+pub(crate) fn mean_force(dofs: &DofMap, f: &[f64], eps: f64) -> f64 {
+    let max = f
+        .iter()
+        .zip(&dofs.dofs)
+        .filter(|(_, d)| !matches!(d, Dof::Unused))
+        .fold(0.0f64, |m, (v, _)| m.max(v.abs()));
+    let (mut sum, mut n) = (0.0, 0usize);
+    for (v, d) in f.iter().zip(&dofs.dofs) {
+        if !matches!(d, Dof::Unused) && v.abs() > eps * max && v.abs() > 0.0 {
+            sum += v.abs();
+            n += 1;
+        }
+    }
+    if n == 0 {
+        0.0
+    } else {
+        sum / n as f64
+    }
+}
+
+fn amax(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+/// A problem the Newton loop solves: the residual on the free equations at a full
+/// displacement, with the matrix in `System::values` when `tangent`.
+pub(crate) trait Residual {
+    /// Residual (free equations), the force magnitude scale `q` of this state, and the
+    /// full internal forces.
+    fn evaluate(
+        &mut self,
+        sys: &mut System,
+        u: &[f64],
+        tangent: bool,
+        dfix: Option<&[f64]>,
+    ) -> Result<(Vec<f64>, f64), Failure>;
+}
+
+/// Newton-Raphson with line search from `u` (full vector, updated in place); the prescribed
+/// dofs move by `dfix` in the first iteration. `q_avg` is the running force average of
+/// the step (sum over completed increments, count).
+pub(crate) fn newton(
+    sys: &mut System,
+    problem: &mut dyn Residual,
+    u: &mut [f64],
+    dfix: &[f64],
+    controls: &Controls,
+    q_hist: (f64, usize),
+) -> Result<(IncrementRecord, f64), Failure> {
+    let u_start = u.to_vec();
+    let has_dfix = dfix.iter().any(|&d| d != 0.0);
+    let (mut r, q0) = problem.evaluate(sys, u, true, has_dfix.then_some(dfix))?;
+    let q_of = |q: f64| {
+        let qa = (q_hist.0 + q) / (q_hist.1 + 1) as f64;
+        if q_hist.1 == 0 && controls.initial_flux > 0.0 {
+            controls.initial_flux
+        } else {
+            qa
+        }
+    };
+    let mut record = IncrementRecord {
+        number: 0,
+        time: 0.0,
+        size: 0.0,
+        iterations: 0,
+        cutbacks: 0,
+        residuals: Vec::new(),
+        corrections: Vec::new(),
+    };
+    let mut q = q_of(q0);
+    if !has_dfix && (amax(&r) <= controls.zero_flux * q || amax(&r) == 0.0) {
+        return Ok((record, q0));
+    }
+    let equations = sys.dofs.equations.clone();
+    let fixed: Vec<usize> = sys.dofs.fixed.iter().map(|&(g, _)| g).collect();
+    let mut first = true;
+    let mut history: Vec<f64> = Vec::new();
+    loop {
+        if record.iterations >= controls.max_iterations {
+            return Err(Failure::TooManyIterations(record.iterations));
+        }
+        sys.factor(None)?;
+        let mut du = r.clone();
+        sys.solve(&mut du);
+        record.iterations += 1;
+        let s0: f64 = du.iter().zip(&r).map(|(a, b)| a * b).sum();
+        let base = u.to_vec();
+        let set = |u: &mut [f64], eta: f64| {
+            for (eq, &g) in equations.iter().enumerate() {
+                u[g] = base[g] + eta * du[eq];
+            }
+            if first {
+                for &g in &fixed {
+                    u[g] = base[g] + dfix[g];
+                }
+            }
+        };
+        set(u, 1.0);
+        let mut eta = 1.0;
+        let mut trial = problem.evaluate(sys, u, true, None);
+        if controls.line_search {
+            let needs = match &trial {
+                Err(Failure::Inverted { .. }) => true,
+                Ok((r1, _)) => {
+                    let s1: f64 = du.iter().zip(r1).map(|(a, b)| a * b).sum();
+                    s1.abs() > 0.5 * s0.abs()
+                }
+                Err(_) => false,
+            };
+            if needs {
+                let mut best: Option<(f64, f64)> = None;
+                let (mut lo, mut s_lo) = (0.0, s0);
+                let mut hi_s = match &trial {
+                    Ok((r1, _)) => Some(du.iter().zip(r1).map(|(a, b)| a * b).sum::<f64>()),
+                    Err(_) => None,
+                };
+                let mut hi = 1.0;
+                for _ in 0..5 {
+                    let next = match hi_s {
+                        // Secant on s(eta) between lo and hi, kept inside (lo, hi).
+                        Some(sh) if (s_lo - sh).abs() > 0.0 => {
+                            let x = lo + (hi - lo) * s_lo / (s_lo - sh);
+                            x.clamp(lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo))
+                        }
+                        _ => 0.5 * (lo + hi),
+                    };
+                    let eta_try = next.max(0.05);
+                    set(u, eta_try);
+                    match problem.evaluate(sys, u, false, None) {
+                        Ok((rt, _)) => {
+                            let st: f64 = du.iter().zip(&rt).map(|(a, b)| a * b).sum();
+                            if best.is_none_or(|(_, sb)| st.abs() < sb.abs()) {
+                                best = Some((eta_try, st));
+                            }
+                            if st.abs() <= 0.5 * s0.abs() {
+                                break;
+                            }
+                            if st.signum() == s_lo.signum() {
+                                lo = eta_try;
+                                s_lo = st;
+                            } else {
+                                hi = eta_try;
+                                hi_s = Some(st);
+                            }
+                        }
+                        Err(Failure::Inverted { .. }) => {
+                            hi = eta_try;
+                            hi_s = None;
+                        }
+                        Err(e) => return Err(e),
+                    }
+                }
+                let keep_full = matches!(
+                    (&trial, best),
+                    (Ok((r1, _)), Some((_, sb)))
+                        if du.iter().zip(r1).map(|(a, b)| a * b).sum::<f64>().abs() <= sb.abs()
+                );
+                match best {
+                    Some((e, _)) if !keep_full => {
+                        eta = e;
+                        set(u, eta);
+                        trial = problem.evaluate(sys, u, true, None);
+                    }
+                    // The full step stands; evaluate it again so that the problem's
+                    // last state is this one.
+                    _ => {
+                        set(u, 1.0);
+                        trial = problem.evaluate(sys, u, true, None);
+                    }
+                }
+            }
+        }
+        let (r_new, q_new) = trial?;
+        first = false;
+        r = r_new;
+        q = q_of(q_new).max(q);
+        let rmax = amax(&r);
+        let cmax = eta * amax(&du);
+        let dumax = u
+            .iter()
+            .zip(&u_start)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        let qq = if q > 0.0 { q } else { 1.0 };
+        record.residuals.push(rmax / qq);
+        record
+            .corrections
+            .push(if dumax > 0.0 { cmax / dumax } else { 0.0 });
+        let small_residual = rmax <= controls.zero_flux * q || rmax == 0.0;
+        if small_residual || (rmax <= controls.residual * q && cmax <= controls.correction * dumax)
+        {
+            return Ok((record, q_new));
+        }
+        history.push(rmax);
+        let n = history.len();
+        if n >= controls.divergence_check.max(3)
+            && history[n - 1] > history[n - 2]
+            && history[n - 2] > history[n - 3]
+        {
+            return Err(Failure::Diverged);
+        }
+        if !rmax.is_finite() {
+            return Err(Failure::Diverged);
+        }
+    }
+}
+
+/// The static residual `f_ext(s) - f_int(u)` (minus the prescribed-increment coupling).
+struct StaticResidual<'a> {
+    f_ext: &'a [f64],
+    eps: f64,
+    last_f_int: Vec<f64>,
+}
+
+impl Residual for StaticResidual<'_> {
+    fn evaluate(
+        &mut self,
+        sys: &mut System,
+        u: &[f64],
+        tangent: bool,
+        dfix: Option<&[f64]>,
+    ) -> Result<(Vec<f64>, f64), Failure> {
+        let a = sys.assemble(u, tangent, dfix)?;
+        let r: Vec<f64> = sys
+            .dofs
+            .equations
+            .iter()
+            .enumerate()
+            .map(|(eq, &g)| self.f_ext[g] - a.f_int[g] - a.kfix[eq])
+            .collect();
+        let q = mean_force(&sys.dofs, &a.f_int, self.eps)
+            .max(mean_force(&sys.dofs, self.f_ext, self.eps));
+        self.last_f_int = a.f_int;
+        Ok((r, q))
+    }
+}
+
+/// Where a step starts: the displacements and external forces the previous step left
+/// (zeros for the first step).
+#[derive(Clone, Debug, Default)]
+pub struct StepStart {
+    pub u: Option<Vec<f64>>,
+    pub f_ext: Option<Vec<f64>>,
+}
+
+/// Solves a static step with Newton-Raphson on `sys` (built for this step's constraints).
+/// `on_increment` sees every converged increment and the displacements after it (e.g. to
+/// write results as the step goes).
+///
+/// # Errors
+/// [`SolveError::NotConverged`] or [`SolveError::Inverted`] when an increment fails at the
+/// minimum size (or with `DIRECT`), naming the increment and step time; other
+/// [`SolveError`]s for invalid loads or materials.
+pub fn solve_static_nonlinear(
+    sys: &mut System,
+    step: &Step,
+    inc: &Incrementation,
+    start: &StepStart,
+    on_increment: &mut dyn FnMut(&IncrementRecord, &[f64]),
+) -> Result<NonlinearSolution, SolveError> {
+    let model = sys.model;
+    let ndof = sys.dofs.dofs.len();
+    let f_step = linear::external_forces(model, step)?;
+    let f0 = start.f_ext.clone().unwrap_or_else(|| vec![0.0; ndof]);
+    let mut u = start.u.clone().unwrap_or_else(|| vec![0.0; ndof]);
+    let u0 = u.clone();
+    let prescribed = linear::prescribed_of(model, step);
+    let mut target = u0.clone();
+    for &(n, d, v) in &prescribed {
+        target[n * sys.dofs.dpn + d] = v;
+    }
+    let controls = step.controls;
+    let total = inc.total;
+    let mut t = 0.0;
+    let mut dt = inc.initial.min(total);
+    let mut increments: Vec<IncrementRecord> = Vec::new();
+    let mut q_hist = (0.0, 0usize);
+    let mut easy = 0usize;
+    let mut cutbacks = 0usize;
+    let mut f_ext = f0.clone();
+    let mut last_f_int = vec![0.0; ndof];
+    while t < total * (1.0 - 1e-12) {
+        if t + dt > total * (1.0 - 1e-9) {
+            dt = total - t;
+        }
+        let s1 = (t + dt) / total;
+        let f_s: Vec<f64> = f0
+            .iter()
+            .zip(&f_step)
+            .map(|(a, b)| a + s1 * (b - a))
+            .collect();
+        let mut dfix = vec![0.0; ndof];
+        for &(g, _) in &sys.dofs.fixed {
+            dfix[g] = u0[g] + s1 * (target[g] - u0[g]) - u[g];
+        }
+        let mut trial_u = u.clone();
+        let mut problem = StaticResidual {
+            f_ext: &f_s,
+            eps: controls.zero_flux,
+            last_f_int: Vec::new(),
+        };
+        let outcome = newton(sys, &mut problem, &mut trial_u, &dfix, &controls, q_hist);
+        let f_int_now = std::mem::take(&mut problem.last_f_int);
+        match outcome {
+            Ok((mut record, q)) => {
+                t += dt;
+                u = trial_u;
+                f_ext = f_s;
+                last_f_int = f_int_now;
+                record.number = increments.len() + 1;
+                record.time = t;
+                record.size = dt;
+                record.cutbacks = cutbacks;
+                cutbacks = 0;
+                q_hist = (q_hist.0 + q, q_hist.1 + 1);
+                on_increment(&record, &u);
+                if record.iterations <= controls.increase_below {
+                    easy += 1;
+                } else {
+                    easy = 0;
+                }
+                increments.push(record);
+                if !inc.direct && easy >= 2 {
+                    dt = (dt * controls.growth).min(inc.maximum);
+                }
+            }
+            Err(Failure::Fatal(e)) => return Err(e),
+            Err(failure) => {
+                let next = dt * controls.cutback;
+                if inc.direct || next < inc.minimum * (1.0 - 1e-12) {
+                    return Err(increment_error(
+                        model,
+                        &failure,
+                        increments.len() + 1,
+                        t,
+                        dt,
+                        inc.minimum,
+                        inc.direct,
+                    ));
+                }
+                dt = next;
+                easy = 0;
+                cutbacks += 1;
+            }
+        }
+    }
+    if last_f_int.iter().all(|&v| v == 0.0) && !increments.is_empty() {
+        // Only possible when every increment converged without iterations.
+        let mut p = StaticResidual {
+            f_ext: &f_ext,
+            eps: controls.zero_flux,
+            last_f_int: Vec::new(),
+        };
+        p.evaluate(sys, &u, false, None)
+            .map_err(|f| failure_error(model, f))?;
+        last_f_int = p.last_f_int;
+    }
+    let mut reactions = vec![0.0; ndof];
+    for &(g, _) in &sys.dofs.fixed {
+        reactions[g] = last_f_int[g] - f_ext[g];
+    }
+    Ok(NonlinearSolution {
+        dpn: sys.dofs.dpn,
+        u,
+        reactions,
+        f_ext,
+        increments,
+        equations: sys.dofs.num_equations(),
+        nonzeros: sys.pattern.nnz(),
+        factor_nonzeros: sys.solver.factor_nnz(),
+        ordering: sys.ordering.clone(),
+        timings: sys.timings,
+    })
+}
+
+fn failure_error(model: &Model, f: Failure) -> SolveError {
+    match f {
+        Failure::Fatal(e) => e,
+        other => SolveError::NotConverged {
+            increment: 0,
+            time: 0.0,
+            size: 0.0,
+            minimum: 0.0,
+            reason: other.describe(model),
+        },
+    }
+}
+
+/// The error for an increment that failed and may not be cut back further.
+pub(crate) fn increment_error(
+    model: &Model,
+    failure: &Failure,
+    increment: usize,
+    time: f64,
+    size: f64,
+    minimum: f64,
+    direct: bool,
+) -> SolveError {
+    let minimum = if direct { size } else { minimum };
+    match failure {
+        Failure::Inverted { element, det_f } => {
+            let el = &model.mesh.elements[*element];
+            SolveError::Inverted {
+                element: el.label,
+                kind: el.kind.name(),
+                det_f: *det_f,
+                increment,
+                time,
+                size,
+                minimum,
+            }
+        }
+        other => SolveError::NotConverged {
+            increment,
+            time,
+            size,
+            minimum,
+            reason: other.describe(model),
+        },
+    }
+}
