@@ -4,15 +4,29 @@
 //! step), `result.vtu` (displacement, reaction force, nodal-averaged strain and stress, von
 //! Mises, element label/material/sets as cell data; `step-N.vtu` too when the deck has
 //! several steps) and `summary.json` (sizes, time per phase, peak memory, maxima, solver).
+//!
+//! Nonlinear steps (`*STEP, NLGEOM` static, and `*DYNAMIC`) also write every converged
+//! increment as it is reached: `step-N/increment-K.vtu` (displacement, reaction force,
+//! velocity and acceleration in dynamics, Green-Lagrange strain and Cauchy stress at
+//! element centres) indexed by `result.pvd` (time = the accumulated step time), and
+//! `summary.json` lists each increment (size, iterations, residual and correction norms).
+//! When an increment fails (no convergence at the minimum size, an inverted element, a
+//! collapsing time step) the command stops with exit code 2; the increments already done
+//! stay on disk and `summary.json` says `"completed": false` and where it stopped.
 
 use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{anyhow, bail, Context, Result};
-use maxillo_fem::model::Procedure;
-use maxillo_fem::solve::linear::{solve_static, Options, OrderingChoice, StaticSolution};
+use maxillo_fem::element::mass::MassKind;
+use maxillo_fem::element::nonlinear;
+use maxillo_fem::model::{Model, Procedure};
+use maxillo_fem::solve::dynamic::{self, DynamicRecord, DynamicState};
+use maxillo_fem::solve::linear::{solve_static, Options, OrderingChoice, StaticSolution, Stats};
+use maxillo_fem::solve::newton::{self, IncrementRecord, StepStart, System};
 use maxillo_fem::solve::SolveError;
 use maxillo_io::deck::{self, Deck};
+use maxillo_io::vtu::{self, Values};
 use serde_json::json;
 
 use crate::output;
@@ -32,6 +46,9 @@ pub struct Args {
     /// Threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Mass matrix of dynamic steps: consistent or lumped.
+    #[arg(long, default_value = "consistent")]
+    pub mass: String,
 }
 
 /// Adds the deck location of an element named in an engine error.
@@ -40,7 +57,9 @@ fn locate(deck: &Deck, err: SolveError) -> anyhow::Error {
         SolveError::Element { element, .. }
         | SolveError::NoElastic { element, .. }
         | SolveError::NoDensity { element, .. }
-        | SolveError::BadFace { element, .. } => Some(*element),
+        | SolveError::BadFace { element, .. }
+        | SolveError::Nonlinear { element, .. }
+        | SolveError::Inverted { element, .. } => Some(*element),
         _ => None,
     };
     let place = label
@@ -82,34 +101,61 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
             args.deck.display()
         );
     }
+    let mass = match args.mass.to_ascii_lowercase().as_str() {
+        "consistent" => MassKind::Consistent,
+        "lumped" => MassKind::Lumped,
+        other => bail!("--mass {other:?}: expected consistent or lumped"),
+    };
     let options = Options { ordering, threads };
-    let mut solutions: Vec<StaticSolution> = Vec::new();
+    output::ensure_dir(&args.out)?;
+    let mut run = Run::new(model, &args.out);
+    let mut failure: Option<anyhow::Error> = None;
     for (i, step) in model.steps.iter().enumerate() {
-        match &step.procedure {
-            Procedure::Static(_) if !step.nlgeom => {}
-            _ => bail!(
-                "{}: step {} ({}) asks for large deformation (NLGEOM), which `maxillo solve` does not support yet",
-                args.deck.display(),
-                i + 1,
-                step.name
-            ),
-        }
         progress.phase(&format!("solving step {} of {}", i + 1, model.steps.len()));
-        solutions.push(solve_static(model, step, &options).map_err(|e| locate(&deck, e))?);
+        let outcome = match &step.procedure {
+            Procedure::Static(_) if !step.nlgeom => solve_static(model, step, &options).map(|s| {
+                run.start = StepStart {
+                    u: Some(s.u.clone()),
+                    f_ext: None,
+                };
+                run.velocity = None;
+                StepResult::Linear(s)
+            }),
+            _ => run.nonlinear_step(i, step, &options, mass),
+        };
+        match outcome {
+            Ok(r) => run.results.push(r),
+            Err(e) => {
+                let err = locate(&deck, e);
+                failure = Some(anyhow!(
+                    "step {} ({}): {}",
+                    i + 1,
+                    step.name,
+                    output::paragraph(&err)
+                ));
+                run.stopped = Some(json!({
+                    "step": i + 1,
+                    "step_name": step.name,
+                    "increments_completed": run.current.len(),
+                    "message": output::paragraph(&err),
+                }));
+                break;
+            }
+        }
     }
-    let last = solutions.last().ok_or_else(|| anyhow!("no step solved"))?;
 
     progress.phase("writing results");
     let t = Instant::now();
-    output::ensure_dir(&args.out)?;
     let labels = &model.mesh.node_labels;
-    let u3 = results::nodal_vectors(&last.u, last.dpn);
-    maxillo_io::csv::write_displacements(&args.out.join("displacements.csv"), labels, &u3)
-        .with_context(|| "cannot write displacements.csv")?;
-    results::write_static_vtu(&args.out.join("result.vtu"), model, last)?;
-    if solutions.len() > 1 {
-        for (i, s) in solutions.iter().enumerate() {
-            results::write_static_vtu(&args.out.join(format!("step-{}.vtu", i + 1)), model, s)?;
+    if let Some(last) = run.results.last() {
+        let u3 = results::nodal_vectors(last.u(), model.dofs_per_node());
+        maxillo_io::csv::write_displacements(&args.out.join("displacements.csv"), labels, &u3)
+            .with_context(|| "cannot write displacements.csv")?;
+        run.write_result_vtu(&args.out.join("result.vtu"), last)?;
+        if run.results.len() > 1 {
+            for (i, s) in run.results.iter().enumerate() {
+                run.write_result_vtu(&args.out.join(format!("step-{}.vtu", i + 1)), s)?;
+            }
         }
     }
     let t_write = t.elapsed().as_secs_f64();
@@ -118,19 +164,285 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
     let summary = summary(
         args,
         &deck,
-        &solutions,
+        &run,
         t_read,
         t_write,
         t_start.elapsed().as_secs_f64(),
     );
     output::write_json(&args.out.join("summary.json"), &summary)?;
-    Ok(summary)
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(summary),
+    }
+}
+
+/// The result of one step.
+enum StepResult {
+    Linear(StaticSolution),
+    Nonlinear {
+        u: Vec<f64>,
+        reactions: Vec<f64>,
+        v: Option<Vec<f64>>,
+        a: Option<Vec<f64>>,
+        increments: Vec<serde_json::Value>,
+        stats: serde_json::Value,
+    },
+}
+
+impl StepResult {
+    fn u(&self) -> &[f64] {
+        match self {
+            StepResult::Linear(s) => &s.u,
+            StepResult::Nonlinear { u, .. } => u,
+        }
+    }
+}
+
+/// The state of a run across steps: the solver system (symbolic factorization reused for
+/// every step with the same constrained dofs), where the next step starts, the PVD index.
+struct Run<'m> {
+    model: &'m Model,
+    out: PathBuf,
+    system: Option<System<'m>>,
+    start: StepStart,
+    velocity: Option<Vec<f64>>,
+    /// (time, file) of every increment written, for `result.pvd`.
+    pvd: Vec<(f64, String)>,
+    /// Accumulated time of the completed nonlinear steps.
+    time_offset: f64,
+    results: Vec<StepResult>,
+    /// Increments of the step in progress (summary entries).
+    current: Vec<serde_json::Value>,
+    stopped: Option<serde_json::Value>,
+}
+
+fn increment_json(r: &IncrementRecord) -> serde_json::Value {
+    json!({
+        "increment": r.number,
+        "time": r.time,
+        "size": r.size,
+        "iterations": r.iterations,
+        "cutbacks": r.cutbacks,
+        "residual_norms": r.residuals,
+        "correction_norms": r.corrections,
+    })
+}
+
+impl<'m> Run<'m> {
+    fn new(model: &'m Model, out: &std::path::Path) -> Self {
+        Run {
+            model,
+            out: out.to_path_buf(),
+            system: None,
+            start: StepStart::default(),
+            velocity: None,
+            pvd: Vec::new(),
+            time_offset: 0.0,
+            results: Vec::new(),
+            current: Vec::new(),
+            stopped: None,
+        }
+    }
+
+    /// Writes one increment's VTU and rewrites the PVD index.
+    fn write_increment(
+        &mut self,
+        step: usize,
+        number: usize,
+        time: f64,
+        u: &[f64],
+        va: Option<(&[f64], &[f64])>,
+    ) -> Result<()> {
+        let dir = self.out.join(format!("step-{}", step + 1));
+        output::ensure_dir(&dir)?;
+        let name = format!("step-{}/increment-{number}.vtu", step + 1);
+        write_nonlinear_vtu(&self.out.join(&name), self.model, u, None, va)?;
+        self.pvd.push((self.time_offset + time, name));
+        let entries: Vec<(f64, &str)> = self.pvd.iter().map(|(t, n)| (*t, n.as_str())).collect();
+        vtu::write_pvd(&self.out.join("result.pvd"), &entries)?;
+        Ok(())
+    }
+
+    fn nonlinear_step(
+        &mut self,
+        index: usize,
+        step: &maxillo_fem::model::Step,
+        options: &Options,
+        mass: MassKind,
+    ) -> Result<StepResult, SolveError> {
+        let model = self.model;
+        let reuse = matches!(&self.system, Some(s) if s.same_constraints(step));
+        if !reuse {
+            self.system = Some(System::new(model, step, step.nlgeom, options)?);
+        }
+        let Some(mut sys) = self.system.take() else {
+            return Err(SolveError::Sparse(
+                maxillo_fem::solve::sparse::SparseError::Symbolic("no system".into()),
+            ));
+        };
+        sys.nlgeom = step.nlgeom;
+        self.current.clear();
+        let mut write_error: Option<anyhow::Error> = None;
+        let start = std::mem::take(&mut self.start);
+        let t0 = Instant::now();
+        let result = match &step.procedure {
+            Procedure::Static(inc) => {
+                let mut cb = |r: &IncrementRecord, u: &[f64]| {
+                    self.current.push(increment_json(r));
+                    if write_error.is_none() {
+                        if let Err(e) = self.write_increment(index, r.number, r.time, u, None) {
+                            write_error = Some(e);
+                        }
+                    }
+                };
+                newton::solve_static_nonlinear(&mut sys, step, inc, &start, &mut cb).map(|s| {
+                    self.time_offset += inc.total;
+                    let stats = json!({
+                        "procedure": "static", "nlgeom": step.nlgeom,
+                        "dofs": s.equations, "nonzeros": s.nonzeros,
+                        "factor_nonzeros": s.factor_nonzeros, "ordering": s.ordering,
+                        "iterations": s.increments.iter().map(|r| r.iterations).sum::<usize>(),
+                    });
+                    self.start = StepStart {
+                        u: Some(s.u.clone()),
+                        f_ext: Some(s.f_ext.clone()),
+                    };
+                    self.velocity = None;
+                    (s.u, s.reactions, None, None, stats)
+                })
+            }
+            Procedure::Dynamic(d) => {
+                let v0 = self.velocity.take();
+                let mut cb = |r: &DynamicRecord, st: &DynamicState| {
+                    let mut j = increment_json(&r.increment);
+                    j["kinetic_energy"] = json!(r.kinetic);
+                    j["internal_energy"] = json!(r.internal);
+                    j["external_work"] = json!(r.external_work);
+                    self.current.push(j);
+                    if write_error.is_none() {
+                        let va = Some((st.v.as_slice(), st.a.as_slice()));
+                        let (n, t) = (r.increment.number, r.increment.time);
+                        if let Err(e) = self.write_increment(index, n, t, &st.u, va) {
+                            write_error = Some(e);
+                        }
+                    }
+                };
+                dynamic::solve_dynamic(&mut sys, step, d, &start, v0.as_deref(), mass, &mut cb)
+                    .map(|s| {
+                        self.time_offset += d.total;
+                        let stats = json!({
+                            "procedure": "dynamic", "nlgeom": step.nlgeom, "alpha": d.alpha,
+                            "mass": format!("{mass:?}").to_ascii_lowercase(),
+                            "dofs": sys.dofs.num_equations(),
+                            "iterations": s.increments.iter().map(|r| r.increment.iterations).sum::<usize>(),
+                        });
+                        self.start = StepStart {
+                            u: Some(s.state.u.clone()),
+                            f_ext: Some(s.f_ext.clone()),
+                        };
+                        self.velocity = Some(s.state.v.clone());
+                        (s.state.u, s.reactions, Some(s.state.v), Some(s.state.a), stats)
+                    })
+            }
+        };
+        let timings = sys.timings;
+        self.system = Some(sys);
+        let (u, reactions, v, a, mut stats) = result?;
+        if let Some(e) = write_error {
+            return Err(SolveError::Sparse(
+                maxillo_fem::solve::sparse::SparseError::Symbolic(format!(
+                    "cannot write an increment: {e}"
+                )),
+            ));
+        }
+        stats["time_s"] = json!({
+            "total": t0.elapsed().as_secs_f64(),
+            "order": timings.order, "symbolic": timings.symbolic,
+            "assemble": timings.assemble, "factor": timings.factor, "solve": timings.solve,
+        });
+        Ok(StepResult::Nonlinear {
+            u,
+            reactions,
+            v,
+            a,
+            increments: std::mem::take(&mut self.current),
+            stats,
+        })
+    }
+
+    fn write_result_vtu(&self, path: &std::path::Path, r: &StepResult) -> Result<()> {
+        match r {
+            StepResult::Linear(s) => results::write_static_vtu(path, self.model, s),
+            StepResult::Nonlinear {
+                u, reactions, v, a, ..
+            } => {
+                let va = match (v, a) {
+                    (Some(v), Some(a)) => Some((v.as_slice(), a.as_slice())),
+                    _ => None,
+                };
+                write_nonlinear_vtu(path, self.model, u, Some(reactions), va)
+            }
+        }
+    }
+}
+
+/// A VTU of a finite-strain state: displacement (and reaction, velocity, acceleration when
+/// given) at the nodes; Green-Lagrange strain and Cauchy stress at element centres.
+fn write_nonlinear_vtu(
+    path: &std::path::Path,
+    model: &Model,
+    u: &[f64],
+    reactions: Option<&[f64]>,
+    va: Option<(&[f64], &[f64])>,
+) -> Result<()> {
+    let dpn = model.dofs_per_node();
+    let uu = results::nodal_vectors(u, dpn);
+    let rr = reactions.map(|r| results::nodal_vectors(r, dpn));
+    let vv = va.map(|(v, a)| {
+        (
+            results::nodal_vectors(v, dpn),
+            results::nodal_vectors(a, dpn),
+        )
+    });
+    let mut point_data = vec![("displacement", Values::Vectors(&uu))];
+    if let Some(r) = &rr {
+        point_data.push(("reaction_force", Values::Vectors(r)));
+    }
+    if let Some((v, a)) = &vv {
+        point_data.push(("velocity", Values::Vectors(v)));
+        point_data.push(("acceleration", Values::Vectors(a)));
+    }
+    let mut strain = Vec::with_capacity(model.mesh.elements.len());
+    let mut stress = Vec::with_capacity(model.mesh.elements.len());
+    for (e, el) in model.mesh.elements.iter().enumerate() {
+        let ue: Vec<f64> = el
+            .nodes
+            .iter()
+            .flat_map(|&n| (0..dpn).map(move |d| u[n * dpn + d]))
+            .collect();
+        let coords = model.mesh.element_coords(e);
+        let es = newton::element_law(model, e)
+            .ok()
+            .and_then(|law| nonlinear::centre_strain_stress(el.kind, &coords, law.law(), &ue).ok())
+            .unwrap_or(([f64::NAN; 6], [f64::NAN; 6]));
+        strain.push(es.0);
+        stress.push(es.1);
+    }
+    let cells = results::cell_fields(model);
+    let mut cell_data: Vec<(&str, Values)> = cells
+        .iter()
+        .map(|(n, v)| (n.as_str(), Values::Integers(v)))
+        .collect();
+    cell_data.push(("green_lagrange_strain", Values::SymTensors(&strain)));
+    cell_data.push(("cauchy_stress", Values::SymTensors(&stress)));
+    vtu::write_vtu(path, &model.mesh, &point_data, &cell_data)?;
+    Ok(())
 }
 
 fn summary(
     args: &Args,
     deck: &Deck,
-    solutions: &[StaticSolution],
+    run: &Run,
     t_read: f64,
     t_write: f64,
     total: f64,
@@ -140,41 +452,104 @@ fn summary(
     for e in &model.mesh.elements {
         *by_type.entry(e.kind.name()).or_default() += 1;
     }
-    let steps: Vec<serde_json::Value> = solutions
+    let linear_json = |s: &StaticSolution, st: &Stats| {
+        let tm = &st.timings;
+        let (umax, node) = results::max_displacement(model, s);
+        json!({
+            "procedure": "static", "nlgeom": false,
+            "dofs": st.equations,
+            "nonzeros": st.nonzeros,
+            "factor_nonzeros": st.factor_nonzeros,
+            "factor_gflop": st.factor_flops / 1e9,
+            "factor_gflop_per_s": if tm.factor > 0.0 { st.factor_flops / tm.factor / 1e9 } else { 0.0 },
+            "max_displacement": umax,
+            "max_displacement_node": node,
+            "time_s": {
+                "assemble": tm.assemble, "order": tm.order, "symbolic": tm.symbolic,
+                "factor": tm.factor, "solve": tm.solve, "reactions": tm.recover,
+            },
+        })
+    };
+    let dpn = model.dofs_per_node();
+    let max_u = |u: &[f64]| {
+        results::nodal_vectors(u, dpn)
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                (
+                    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt(),
+                    model.mesh.node_labels[i],
+                )
+            })
+            .fold((0.0, 0u64), |b, x| if x.0 > b.0 { x } else { b })
+    };
+    let mut steps: Vec<serde_json::Value> = run
+        .results
         .iter()
         .zip(&model.steps)
-        .map(|(s, step)| {
-            let st = &s.stats;
-            let tm = &st.timings;
-            let (umax, node) = results::max_displacement(model, s);
-            json!({
-                "name": step.name,
-                "dofs": st.equations,
-                "nonzeros": st.nonzeros,
-                "factor_nonzeros": st.factor_nonzeros,
-                "factor_gflop": st.factor_flops / 1e9,
-                "factor_gflop_per_s": if tm.factor > 0.0 { st.factor_flops / tm.factor / 1e9 } else { 0.0 },
-                "max_displacement": umax,
-                "max_displacement_node": node,
-                "time_s": {
-                    "assemble": tm.assemble, "order": tm.order, "symbolic": tm.symbolic,
-                    "factor": tm.factor, "solve": tm.solve, "reactions": tm.recover,
-                },
-            })
+        .map(|(r, step)| {
+            let mut j = match r {
+                StepResult::Linear(s) => linear_json(s, &s.stats),
+                StepResult::Nonlinear {
+                    u,
+                    increments,
+                    stats,
+                    ..
+                } => {
+                    let mut j = stats.clone();
+                    let (umax, node) = max_u(u);
+                    j["max_displacement"] = json!(umax);
+                    j["max_displacement_node"] = json!(node);
+                    j["increments"] = json!(increments);
+                    j
+                }
+            };
+            j["name"] = json!(step.name);
+            j["completed"] = json!(true);
+            j
         })
         .collect();
-    let last = &solutions[solutions.len() - 1];
-    let (umax, node) = results::max_displacement(model, last);
+    if let Some(stop) = &run.stopped {
+        let i = run.results.len();
+        if let Some(step) = model.steps.get(i) {
+            steps.push(json!({
+                "name": step.name,
+                "completed": false,
+                "increments": run.current,
+            }));
+        }
+        let _ = stop;
+    }
+    let (umax, node) = run.results.last().map_or((0.0, 0), |r| max_u(r.u()));
+    let (dofs, nonzeros, ordering) = match run.results.last() {
+        Some(StepResult::Linear(s)) => (
+            s.stats.equations,
+            s.stats.nonzeros,
+            s.stats.ordering.clone(),
+        ),
+        Some(StepResult::Nonlinear { stats, .. }) => (
+            stats["dofs"].as_u64().unwrap_or(0) as usize,
+            stats["nonzeros"].as_u64().unwrap_or(0) as usize,
+            stats["ordering"].as_str().unwrap_or("").to_string(),
+        ),
+        None => (0, 0, String::new()),
+    };
+    let mut outputs = vec!["displacements.csv", "result.vtu", "summary.json"];
+    if !run.pvd.is_empty() {
+        outputs.push("result.pvd");
+    }
     json!({
         "deck": args.deck.display().to_string(),
         "heading": model.heading,
+        "completed": run.stopped.is_none(),
+        "stopped": run.stopped,
         "nodes": model.mesh.num_nodes(),
         "elements": model.mesh.elements.len(),
         "elements_by_type": by_type,
-        "dofs": last.stats.equations,
-        "nonzeros": last.stats.nonzeros,
-        "solver": "sparse supernodal Cholesky (faer)",
-        "ordering": last.stats.ordering,
+        "dofs": dofs,
+        "nonzeros": nonzeros,
+        "solver": "sparse supernodal Cholesky (faer); Newton-Raphson with line search for nonlinear steps; HHT-alpha for *DYNAMIC",
+        "ordering": ordering,
         "threads": args.threads.unwrap_or_else(rayon::current_num_threads),
         "max_displacement": umax,
         "max_displacement_node": node,
@@ -183,6 +558,6 @@ fn summary(
         "peak_memory_mb": results::peak_memory_mb(),
         "ignored_keywords": deck.ignored,
         "units": "those of the deck",
-        "outputs": ["displacements.csv", "result.vtu", "summary.json"],
+        "outputs": outputs,
     })
 }
