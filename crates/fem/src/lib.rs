@@ -12,3 +12,4 @@ pub mod mesh;
 pub mod model;
 pub mod quadrature;
 pub mod solve;
+pub mod time;

@@ -1,0 +1,269 @@
+//! A small-strain linear structure for time integration: K and M assembled once on the free
+//! dofs, Rayleigh damping C = alpha M + beta K.
+
+use super::SecondOrderSystem;
+use crate::assembly::{self, DofMap};
+use crate::element::mass::{mass, MassKind};
+use crate::material::Rayleigh;
+use crate::model::Model;
+use crate::solve::linear::{check_elements, element_stiffness};
+use crate::solve::sparse::{CholeskySolver, Ordering, SymmetricPattern};
+use crate::solve::SolveError;
+
+/// The mass matrix on the free dofs.
+#[derive(Debug)]
+pub enum MassMatrix {
+    /// Diagonal (HRZ lumping), one entry per free dof.
+    Lumped(Vec<f64>),
+    /// Consistent, upper triangle in the stiffness pattern, with its Cholesky factor.
+    Consistent {
+        values: Vec<f64>,
+        solver: Box<CholeskySolver>,
+    },
+}
+
+/// A linear elastic structure (small strain) with prescribed dofs eliminated. The external
+/// force is zero; wrap it (see [`super::Loaded`]) or delegate to it to add loads.
+#[derive(Debug)]
+pub struct LinearStructure {
+    dofs: DofMap,
+    pattern: SymmetricPattern,
+    stiffness: Vec<f64>,
+    mass: MassMatrix,
+    damping: Rayleigh,
+    total_mass: f64,
+}
+
+impl LinearStructure {
+    /// Assembles K and M of `model`. `fixed` lists the (node, dof) pairs held at zero.
+    /// Every element's material needs a density and elastic constants.
+    ///
+    /// # Errors
+    /// [`SolveError`] for an inverted element, a material without density or elastic
+    /// constants, or a consistent mass that is not positive definite.
+    pub fn new(
+        model: &Model,
+        fixed: &[(usize, usize)],
+        mass_kind: MassKind,
+        damping: Rayleigh,
+    ) -> Result<Self, SolveError> {
+        check_elements(model)?;
+        let dpn = model.dofs_per_node();
+        let prescribed: Vec<(usize, usize, f64)> =
+            fixed.iter().map(|&(n, d)| (n, d, 0.0)).collect();
+        let dofs = DofMap::new(&model.mesh, dpn, &prescribed);
+        let graph = assembly::node_graph(&model.mesh);
+        let pattern = assembly::pattern(&graph, &dofs);
+        let n = dofs.num_equations();
+        let mut stiffness = vec![0.0; pattern.nnz()];
+        let mut rhs = vec![0.0; n];
+        assembly::assemble(
+            &model.mesh,
+            &dofs,
+            &pattern,
+            &mut stiffness,
+            &mut rhs,
+            |e| element_stiffness(model, e).map(|k| (k, None)),
+        )?;
+        let mut mvals = vec![0.0; pattern.nnz()];
+        let how = match mass_kind {
+            MassKind::Lumped => MassKind::Lumped,
+            MassKind::Consistent => MassKind::Consistent,
+        };
+        let mut total_mass = 0.0;
+        for e in 0..model.mesh.elements.len() {
+            let mat = model.material_of(e);
+            let elem = &model.mesh.elements[e];
+            if mat.density.is_none() {
+                return Err(SolveError::NoDensity {
+                    element: elem.label,
+                    material: mat.name.clone(),
+                });
+            }
+            let rho = mat.density.unwrap_or(0.0);
+            let coords = model.mesh.element_coords(e);
+            let t = model.sections[e].thickness;
+            let me =
+                mass(elem.kind, &coords, rho, t, how).map_err(|source| SolveError::Element {
+                    element: elem.label,
+                    kind: elem.kind.name(),
+                    source,
+                })?;
+            total_mass += (0..me.nrows()).map(|i| me[(i, i)]).sum::<f64>() / dpn as f64;
+        }
+        assembly::assemble(&model.mesh, &dofs, &pattern, &mut mvals, &mut rhs, |e| {
+            let mat = model.material_of(e);
+            let elem = &model.mesh.elements[e];
+            let coords = model.mesh.element_coords(e);
+            mass(
+                elem.kind,
+                &coords,
+                mat.density.unwrap_or(0.0),
+                model.sections[e].thickness,
+                how,
+            )
+            .map(|m| (m, None))
+            .map_err(|source| SolveError::Element {
+                element: elem.label,
+                kind: elem.kind.name(),
+                source,
+            })
+        })?;
+        let mass = match mass_kind {
+            MassKind::Lumped => {
+                let mut d = vec![0.0; n];
+                for j in 0..n {
+                    if let Some(p) = pattern.position(j, j) {
+                        d[j] = mvals[p];
+                    }
+                }
+                MassMatrix::Lumped(d)
+            }
+            MassKind::Consistent => {
+                let mut solver = CholeskySolver::analyse(pattern.clone(), &Ordering::Amd, 1)
+                    .map_err(SolveError::Sparse)?;
+                solver
+                    .factor(&mvals)
+                    .map_err(|e| crate::solve::linear::singular_error(model, &dofs, e))?;
+                MassMatrix::Consistent {
+                    values: mvals,
+                    solver: Box::new(solver),
+                }
+            }
+        };
+        Ok(LinearStructure {
+            dofs,
+            pattern,
+            stiffness,
+            mass,
+            damping,
+            total_mass,
+        })
+    }
+
+    /// The dof numbering (free equations and fixed dofs).
+    pub fn dof_map(&self) -> &DofMap {
+        &self.dofs
+    }
+
+    /// Full dof vector (node * dpn + d) of a free-dof vector, fixed dofs zero.
+    pub fn expand(&self, x: &[f64]) -> Vec<f64> {
+        self.dofs.expand(x)
+    }
+
+    /// Free-dof part of a full dof vector (e.g. assembled nodal forces).
+    pub fn restrict(&self, full: &[f64]) -> Vec<f64> {
+        self.dofs.equations.iter().map(|&g| full[g]).collect()
+    }
+
+    /// The stiffness (upper triangle) and its pattern.
+    pub fn stiffness(&self) -> (&SymmetricPattern, &[f64]) {
+        (&self.pattern, &self.stiffness)
+    }
+
+    pub fn mass_matrix(&self) -> &MassMatrix {
+        &self.mass
+    }
+
+    /// Total mass of the model (all nodes, fixed ones included).
+    pub fn total_mass(&self) -> f64 {
+        self.total_mass
+    }
+
+    pub fn damping(&self) -> Rayleigh {
+        self.damping
+    }
+
+    /// out = K x.
+    pub fn stiffness_mul(&self, x: &[f64], out: &mut [f64]) {
+        sym_mul(&self.pattern, &self.stiffness, x, out);
+    }
+}
+
+/// out = A x for the symmetric matrix whose upper triangle is `values`.
+fn sym_mul(p: &SymmetricPattern, values: &[f64], x: &[f64], out: &mut [f64]) {
+    out.iter_mut().for_each(|o| *o = 0.0);
+    for j in 0..p.n {
+        let xj = x[j];
+        let mut acc = 0.0;
+        for k in p.col_ptr[j]..p.col_ptr[j + 1] {
+            let i = p.row_idx[k];
+            let a = values[k];
+            out[i] += a * xj;
+            if i != j {
+                acc += a * x[i];
+            }
+        }
+        out[j] += acc;
+    }
+}
+
+impl SecondOrderSystem for LinearStructure {
+    fn dofs(&self) -> usize {
+        self.dofs.num_equations()
+    }
+
+    fn mass_mul(&self, x: &[f64], out: &mut [f64]) {
+        match &self.mass {
+            MassMatrix::Lumped(d) => {
+                for i in 0..x.len() {
+                    out[i] = d[i] * x[i];
+                }
+            }
+            MassMatrix::Consistent { values, .. } => sym_mul(&self.pattern, values, x, out),
+        }
+    }
+
+    fn mass_solve(&self, x: &mut [f64]) {
+        match &self.mass {
+            MassMatrix::Lumped(d) => {
+                for i in 0..x.len() {
+                    x[i] /= d[i];
+                }
+            }
+            MassMatrix::Consistent { solver, .. } => solver.solve_in_place(x),
+        }
+    }
+
+    fn damping_force(&self, u: &[f64], v: &[f64], out: &mut [f64]) {
+        self.damping_mul(u, v, out);
+    }
+
+    fn internal_force(&self, u: &[f64], out: &mut [f64]) {
+        self.stiffness_mul(u, out);
+    }
+
+    fn tangent_mul(&self, _u: &[f64], du: &[f64], out: &mut [f64]) {
+        self.stiffness_mul(du, out);
+    }
+
+    fn damping_mul(&self, _u: &[f64], dv: &[f64], out: &mut [f64]) {
+        let Rayleigh { alpha, beta } = self.damping;
+        if beta != 0.0 {
+            self.stiffness_mul(dv, out);
+            out.iter_mut().for_each(|o| *o *= beta);
+        } else {
+            out.iter_mut().for_each(|o| *o = 0.0);
+        }
+        if alpha != 0.0 {
+            match &self.mass {
+                MassMatrix::Lumped(d) => {
+                    for i in 0..dv.len() {
+                        out[i] += alpha * d[i] * dv[i];
+                    }
+                }
+                MassMatrix::Consistent { values, .. } => {
+                    let mut tmp = vec![0.0; dv.len()];
+                    sym_mul(&self.pattern, values, dv, &mut tmp);
+                    for i in 0..dv.len() {
+                        out[i] += alpha * tmp[i];
+                    }
+                }
+            }
+        }
+    }
+
+    fn external_force(&self, _t: f64, _u: &[f64], _v: &[f64], out: &mut [f64]) {
+        out.iter_mut().for_each(|o| *o = 0.0);
+    }
+}
