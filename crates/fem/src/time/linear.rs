@@ -66,10 +66,7 @@ impl LinearStructure {
             |e| element_stiffness(model, e).map(|k| (k, None)),
         )?;
         let mut mvals = vec![0.0; pattern.nnz()];
-        let how = match mass_kind {
-            MassKind::Lumped => MassKind::Lumped,
-            MassKind::Consistent => MassKind::Consistent,
-        };
+        let how = mass_kind;
         let mut total_mass = 0.0;
         for e in 0..model.mesh.elements.len() {
             let mat = model.material_of(e);
