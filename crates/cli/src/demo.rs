@@ -151,6 +151,7 @@ pub fn run(args: &Args) -> Result<()> {
         out: slab_dir.join("result"),
         ordering: "auto".into(),
         precision: "auto".into(),
+        mass: "consistent".into(),
         threads: None,
     })?;
     let summary = json!({

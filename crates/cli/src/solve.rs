@@ -18,19 +18,14 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{anyhow, bail, Context, Result};
-<<<<<<< HEAD
-use maxillo_fem::model::Procedure;
-use maxillo_fem::solve::linear::{
-    solve_static, Options, OrderingChoice, PrecisionChoice, StaticSolution,
-};
-=======
 use maxillo_fem::element::mass::MassKind;
 use maxillo_fem::element::nonlinear;
 use maxillo_fem::model::{Model, Procedure};
 use maxillo_fem::solve::dynamic::{self, DynamicRecord, DynamicState};
-use maxillo_fem::solve::linear::{solve_static, Options, OrderingChoice, StaticSolution, Stats};
+use maxillo_fem::solve::linear::{
+    solve_static, Options, OrderingChoice, PrecisionChoice, StaticSolution, Stats,
+};
 use maxillo_fem::solve::newton::{self, IncrementRecord, StepStart, System};
->>>>>>> main
 use maxillo_fem::solve::SolveError;
 use maxillo_io::deck::{self, Deck};
 use maxillo_io::vtu::{self, Values};
@@ -112,30 +107,25 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
             args.deck.display()
         );
     }
-<<<<<<< HEAD
     let precision = match args.precision.to_ascii_lowercase().as_str() {
         "auto" => PrecisionChoice::Auto,
         "double" => PrecisionChoice::Double,
         "mixed" => PrecisionChoice::Mixed,
         other => bail!("--precision {other:?}: expected auto, double or mixed"),
     };
-    let options = Options {
-        ordering,
-        precision,
-        threads,
-    };
-    let mut solutions: Vec<StaticSolution> = Vec::new();
-=======
     let mass = match args.mass.to_ascii_lowercase().as_str() {
         "consistent" => MassKind::Consistent,
         "lumped" => MassKind::Lumped,
         other => bail!("--mass {other:?}: expected consistent or lumped"),
     };
-    let options = Options { ordering, threads };
+    let options = Options {
+        ordering,
+        precision,
+        threads,
+    };
     output::ensure_dir(&args.out)?;
     let mut run = Run::new(model, &args.out);
     let mut failure: Option<anyhow::Error> = None;
->>>>>>> main
     for (i, step) in model.steps.iter().enumerate() {
         progress.phase(&format!("solving step {} of {}", i + 1, model.steps.len()));
         let outcome = match &step.procedure {
@@ -488,6 +478,8 @@ fn summary(
             "factor_nonzeros": st.factor_nonzeros,
             "factor_gflop": st.factor_flops / 1e9,
             "factor_gflop_per_s": if tm.factor > 0.0 { st.factor_flops / tm.factor / 1e9 } else { 0.0 },
+            "precision": st.precision,
+            "refinement_sweeps": st.refinements,
             "max_displacement": umax,
             "max_displacement_node": node,
             "time_s": {
@@ -513,28 +505,6 @@ fn summary(
         .results
         .iter()
         .zip(&model.steps)
-<<<<<<< HEAD
-        .map(|(s, step)| {
-            let st = &s.stats;
-            let tm = &st.timings;
-            let (umax, node) = results::max_displacement(model, s);
-            json!({
-                "name": step.name,
-                "dofs": st.equations,
-                "nonzeros": st.nonzeros,
-                "factor_nonzeros": st.factor_nonzeros,
-                "factor_gflop": st.factor_flops / 1e9,
-                "precision": st.precision,
-                "refinement_sweeps": st.refinements,
-                "factor_gflop_per_s": if tm.factor > 0.0 { st.factor_flops / tm.factor / 1e9 } else { 0.0 },
-                "max_displacement": umax,
-                "max_displacement_node": node,
-                "time_s": {
-                    "assemble": tm.assemble, "order": tm.order, "symbolic": tm.symbolic,
-                    "factor": tm.factor, "solve": tm.solve, "reactions": tm.recover,
-                },
-            })
-=======
         .map(|(r, step)| {
             let mut j = match r {
                 StepResult::Linear(s) => linear_json(s, &s.stats),
@@ -555,7 +525,6 @@ fn summary(
             j["name"] = json!(step.name);
             j["completed"] = json!(true);
             j
->>>>>>> main
         })
         .collect();
     if let Some(stop) = &run.stopped {
