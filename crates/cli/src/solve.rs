@@ -123,9 +123,11 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
         precision,
         threads,
     };
+    let created = !args.out.exists();
     output::ensure_dir(&args.out)?;
     let mut run = Run::new(model, &args.out);
     let mut failure: Option<anyhow::Error> = None;
+    let mut numerical_failure = false;
     for (i, step) in model.steps.iter().enumerate() {
         progress.phase(&format!("solving step {} of {}", i + 1, model.steps.len()));
         let outcome = match &step.procedure {
@@ -142,6 +144,12 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
         match outcome {
             Ok(r) => run.results.push(r),
             Err(e) => {
+                // A failure of the computation itself (no convergence, an element inverting
+                // under load) is reported in summary.json; bad input leaves nothing behind.
+                numerical_failure = matches!(
+                    e,
+                    SolveError::NotConverged { .. } | SolveError::Inverted { .. }
+                );
                 let err = locate(&deck, e);
                 failure = Some(anyhow!(
                     "step {} ({}): {}",
@@ -160,6 +168,16 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
         }
     }
 
+    if let Some(e) = &failure {
+        if !numerical_failure && run.results.is_empty() && run.current.is_empty() {
+            // Nothing was computed: leave no output behind.
+            progress.finish();
+            if created {
+                let _ = std::fs::remove_dir_all(&args.out);
+            }
+            return Err(anyhow!("{e}"));
+        }
+    }
     progress.phase("writing results");
     let t = Instant::now();
     let labels = &model.mesh.node_labels;
