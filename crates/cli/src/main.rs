@@ -7,6 +7,7 @@
 mod ct;
 mod demo;
 mod example;
+mod face;
 mod output;
 mod plot;
 mod progress;
@@ -39,6 +40,9 @@ enum Command {
     /// CT volumes: synthetic head phantoms and surface extraction.
     #[command(subcommand)]
     Ct(ct::Command),
+    /// The generic face model (atlas) and its muscles (mm, N, MPa).
+    #[command(subcommand)]
+    Face(face::Command),
     /// Run the whole pipeline on built-in data.
     Demo(demo::Args),
 }
@@ -49,6 +53,7 @@ fn main() -> ExitCode {
         Command::Solve(args) => solve::run(&args),
         Command::Example(ex) => example::run(&ex),
         Command::Ct(cmd) => ct::run(&cmd),
+        Command::Face(cmd) => face::run(&cmd),
         Command::Demo(args) => demo::run(&args),
     };
     match result {

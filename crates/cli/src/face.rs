@@ -1,0 +1,529 @@
+//! `maxillo face ...`: the generic face model (atlas) and its muscles.
+//!
+//! `face atlas --out DIR` builds the atlas (the paper's section III, Figure 3) and writes
+//! `atlas.vtu` (sets, materials, fibres, layers as cell data), `atlas.inp` (a complete linear
+//! deck: mesh, sets, materials with per-element fibre orientations, bone-attached nodes fixed,
+//! one step with the left zygomaticus major pulling with 1 N), PNG renders of the skin and
+//! of the muscles (front and profile) and `summary.json` (sizes, mesh quality). With
+//! `--calculix` the deck uses C3D8/C3D6 instead of the hybrid C3D8H/C3D6H, which CalculiX 2.20
+//! rejects.
+//!
+//! `face muscle --muscle NAME --force N --out DIR` contracts a muscle (the paper's Figure 4:
+//! `--muscle zygomaticus-major-left --force 1`) with bone-attached nodes fixed, solves the
+//! linear problem and writes `face.vtu`, `displacements.csv`, renders before and after
+//! (displacement magnitude as colour, true scale) and `summary.json` (maximum displacement,
+//! every landmark's displacement, solver figures). `--muscle all --activations FILE.toml`
+//! takes per-muscle forces and activations:
+//!
+//! ```toml
+//! [[muscle]]
+//! name = "zygomaticus-major"   # both sides; "zygomaticus-major-left" for one
+//! force = 1.0                   # N, along the fibres toward the bone insertion
+//! activation = 0.5              # 0 (rest) ..= 1 (full)
+//! ```
+//!
+//! Units: mm, N, MPa; coordinates DICOM LPS. Large deformation (`--nonlinear`) is not
+//! offered yet.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use clap::Subcommand;
+use maxillo_face::atlas::{Atlas, AtlasParams};
+use maxillo_face::muscles;
+use maxillo_face::quality;
+use maxillo_fem::element::{Analysis, ElementType, Shape, Technique};
+use maxillo_fem::solve::linear::{solve_static, Options, StaticSolution};
+use maxillo_io::deck::write::WriteOptions;
+use maxillo_io::vtu::{self, Values};
+use serde::Deserialize;
+use serde_json::json;
+
+use crate::output;
+use crate::render::{self, View};
+use crate::results;
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Build the generic face model (atlas): mesh, sets, muscles, deck, pictures.
+    Atlas(AtlasArgs),
+    /// Contract facial muscles on the atlas and solve (the paper's Figure 4).
+    Muscle(MuscleArgs),
+}
+
+/// Atlas resolution flags.
+#[derive(clap::Args, Debug, Clone)]
+pub struct Resolution {
+    /// Refinement factor of the default atlas in every direction (1 = the paper's two
+    /// layers, 24 columns, 14 rows).
+    #[arg(long, default_value_t = 1)]
+    pub refine: usize,
+    /// Element columns ear to ear (even); overrides --refine's.
+    #[arg(long)]
+    pub columns: Option<usize>,
+    /// Element rows from the mandible's lower border to the infraorbital level.
+    #[arg(long)]
+    pub rows: Option<usize>,
+    /// Element layers per tissue (dermis, hypodermis).
+    #[arg(long)]
+    pub layers: Option<usize>,
+}
+
+impl Resolution {
+    fn params(&self) -> Result<AtlasParams> {
+        if !(1..=8).contains(&self.refine) {
+            bail!("--refine {}: expected 1 ..= 8", self.refine);
+        }
+        let base = AtlasParams::refined(self.refine);
+        let p = AtlasParams {
+            columns: self.columns.unwrap_or(base.columns),
+            rows: self.rows.unwrap_or(base.rows),
+            layers: self.layers.unwrap_or(base.layers),
+            ..base
+        };
+        p.validate()?;
+        Ok(p)
+    }
+}
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct AtlasArgs {
+    /// Output directory.
+    #[arg(long)]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub resolution: Resolution,
+    /// Write atlas.inp with element types CalculiX accepts (C3D8, C3D6).
+    #[arg(long)]
+    pub calculix: bool,
+}
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct MuscleArgs {
+    /// Output directory.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Muscle (e.g. zygomaticus-major-left, ORBICULARIS_ORIS), or `all` with --activations.
+    #[arg(long)]
+    pub muscle: String,
+    /// Force, N, along the fibres toward the bone insertion.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub force: f64,
+    /// Activation, 0 (rest) ..= 1 (full): stiffens the fibres from 6.2 to 110 kPa.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub activation: f64,
+    /// TOML file of per-muscle forces and activations (with --muscle all).
+    #[arg(long)]
+    pub activations: Option<PathBuf>,
+    #[command(flatten)]
+    pub resolution: Resolution,
+}
+
+pub fn run(cmd: &Command) -> Result<()> {
+    match cmd {
+        Command::Atlas(a) => atlas(a).map(|_| ()),
+        Command::Muscle(a) => muscle(a).map(|_| ()),
+    }
+}
+
+fn hybrid_to_full() -> WriteOptions {
+    let mut o = WriteOptions::default();
+    for shape in [Shape::Hex8, Shape::Wedge6] {
+        let h = ElementType {
+            shape,
+            analysis: Analysis::Solid,
+            technique: Technique::Hybrid,
+        };
+        let full = ElementType {
+            technique: Technique::Full,
+            ..h
+        };
+        o.rename.insert(h, full.name());
+    }
+    o
+}
+
+/// `face atlas`: builds and writes the atlas; returns the summary.
+pub fn atlas(args: &AtlasArgs) -> Result<serde_json::Value> {
+    let params = args.resolution.params()?;
+    let t = Instant::now();
+    let atlas = Atlas::generate(&params)?;
+    let t_generate = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let options = if args.calculix {
+        hybrid_to_full()
+    } else {
+        WriteOptions::default()
+    };
+    let deck = maxillo_io::deck::write::to_string(&atlas.model, &options)?;
+    output::ensure_dir(&args.out)?;
+    output::write_bytes(&args.out.join("atlas.inp"), deck.as_bytes())?;
+    write_atlas_vtu(&args.out.join("atlas.vtu"), &atlas)?;
+    let pictures = atlas_pictures(&args.out, &atlas)?;
+    let t_write = t.elapsed().as_secs_f64();
+    let q = quality::quality(&atlas.model);
+    let summary = json!({
+        "units": "mm, N, MPa; DICOM LPS coordinates",
+        "params": params,
+        "elements": atlas.model.mesh.elements.len(),
+        "nodes": atlas.model.mesh.num_nodes(),
+        "dofs": 3 * atlas.model.mesh.num_nodes(),
+        "deck_element_types": if args.calculix { "C3D8, C3D6 (for CalculiX)" } else { "C3D8H, C3D6H" },
+        "quality": q,
+        "landmarks": landmark_positions(&atlas),
+        "muscles": atlas.muscles.iter().map(|m| json!({
+            "name": m.name, "elements": m.elements.len(), "insertions": m.insertions,
+        })).collect::<Vec<_>>(),
+        "load_step": atlas.model.steps.first().map(|s| s.name.clone()),
+        "outputs": ([vec!["atlas.inp".to_string(), "atlas.vtu".to_string()], pictures].concat()),
+        "time_s": { "generate": t_generate, "write": t_write },
+    });
+    output::write_json(&args.out.join("summary.json"), &summary)?;
+    Ok(summary)
+}
+
+fn landmark_positions(atlas: &Atlas) -> serde_json::Value {
+    let mut m = serde_json::Map::new();
+    for (name, &n) in &atlas.landmarks {
+        m.insert(
+            name.clone(),
+            json!({ "node": atlas.model.mesh.node_labels[n], "position": atlas.model.mesh.coords[n] }),
+        );
+    }
+    serde_json::Value::Object(m)
+}
+
+fn write_atlas_vtu(path: &Path, atlas: &Atlas) -> Result<()> {
+    let model = &atlas.model;
+    let fibres: Vec<[f64; 3]> = atlas.fibres.iter().map(|f| f.unwrap_or([0.0; 3])).collect();
+    let layer: Vec<i64> = atlas.element_layer.iter().map(|&l| l as i64).collect();
+    let mut muscle = vec![-1i64; model.mesh.elements.len()];
+    for (mi, m) in atlas.muscles.iter().enumerate() {
+        for &e in &m.elements {
+            muscle[e] = mi as i64;
+        }
+    }
+    let cells = results::cell_fields(model);
+    let mut cell_data: Vec<(&str, Values)> = cells
+        .iter()
+        .map(|(n, v)| (n.as_str(), Values::Integers(v)))
+        .collect();
+    cell_data.push(("fibre", Values::Vectors(&fibres)));
+    cell_data.push(("layer", Values::Integers(&layer)));
+    cell_data.push(("muscle", Values::Integers(&muscle)));
+    let node_sets: Vec<(String, Vec<i64>)> = model
+        .node_sets
+        .iter()
+        .map(|(name, nodes)| {
+            let mut v = vec![0i64; model.mesh.num_nodes()];
+            for &a in nodes {
+                v[a] = 1;
+            }
+            (format!("nset_{name}"), v)
+        })
+        .collect();
+    let point_data: Vec<(&str, Values)> = node_sets
+        .iter()
+        .map(|(n, v)| (n.as_str(), Values::Integers(v)))
+        .collect();
+    vtu::write_vtu(path, &model.mesh, &point_data, &cell_data)?;
+    Ok(())
+}
+
+/// Triangle surface (vertices, triangles, optional per-vertex scalars) for the renderer.
+struct Surface {
+    vertices: Vec<[f64; 3]>,
+    triangles: Vec<[u32; 3]>,
+    scalars: Option<Vec<f64>>,
+}
+
+fn surface(
+    coords: &[[f64; 3]],
+    tris: &[[usize; 3]],
+    u: Option<&[f64]>,
+    scalar: Option<&dyn Fn(usize) -> f64>,
+) -> Surface {
+    let mut index = std::collections::HashMap::new();
+    let mut vertices = Vec::new();
+    let mut nodes = Vec::new();
+    let mut triangles = Vec::new();
+    for t in tris {
+        let mut out = [0u32; 3];
+        for (k, &a) in t.iter().enumerate() {
+            out[k] = *index.entry(a).or_insert_with(|| {
+                let mut p = coords[a];
+                if let Some(u) = u {
+                    for d in 0..3 {
+                        p[d] += u[3 * a + d];
+                    }
+                }
+                vertices.push(p);
+                nodes.push(a);
+                (vertices.len() - 1) as u32
+            });
+        }
+        triangles.push(out);
+    }
+    Surface {
+        scalars: scalar.map(|f| nodes.iter().map(|&a| f(a)).collect()),
+        vertices,
+        triangles,
+    }
+}
+
+fn save(dir: &Path, name: &str, s: &Surface, view: View) -> Result<String> {
+    let img = render::render(
+        &s.vertices,
+        &s.triangles,
+        s.scalars.as_deref(),
+        view,
+        (800, 800),
+    );
+    render::save_png(&img, &dir.join(name))?;
+    Ok(name.to_string())
+}
+
+fn atlas_pictures(dir: &Path, atlas: &Atlas) -> Result<Vec<String>> {
+    let coords = &atlas.model.mesh.coords;
+    let skin = surface(coords, &atlas.skin_triangles(), None, None);
+    let mt = atlas.muscle_triangles();
+    let mut id = vec![0.0; coords.len()];
+    for (t, mi) in &mt {
+        for &a in t {
+            id[a] = 1.0 + atlas.muscles[*mi].kind as usize as f64;
+        }
+    }
+    // the hypodermis's outer surface with the muscles coloured by kind (passive: blue)
+    let l = atlas.params.layers;
+    let hypo: Vec<[usize; 3]> = {
+        let mut v = Vec::new();
+        for (e, el) in atlas.model.mesh.elements.iter().enumerate() {
+            if atlas.element_layer[e] + 1 != l {
+                continue;
+            }
+            let n = &el.nodes;
+            if el.kind.shape == Shape::Hex8 {
+                v.push([n[4], n[5], n[6]]);
+                v.push([n[4], n[6], n[7]]);
+            } else {
+                v.push([n[3], n[4], n[5]]);
+            }
+        }
+        v
+    };
+    let muscles = surface(coords, &hypo, None, Some(&|a| id[a]));
+    Ok(vec![
+        save(dir, "atlas_front.png", &skin, View::Front)?,
+        save(dir, "atlas_profile.png", &skin, View::Profile)?,
+        save(dir, "muscles_front.png", &muscles, View::Front)?,
+        save(dir, "muscles_profile.png", &muscles, View::Profile)?,
+    ])
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ActivationFile {
+    muscle: Vec<MuscleEntry>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MuscleEntry {
+    name: String,
+    #[serde(default)]
+    force: f64,
+    #[serde(default)]
+    activation: f64,
+}
+
+/// Checked (muscle name, force N, activation) triples.
+fn muscle_inputs(args: &MuscleArgs) -> Result<Vec<(String, f64, f64)>> {
+    let check = |name: &str, force: f64, activation: f64, place: &str| -> Result<()> {
+        muscles::resolve(name).with_context(|| place.to_string())?;
+        if !(force.is_finite() && force >= 0.0) {
+            bail!("{place}: force {force} N for {name} is invalid: expected a finite force >= 0 N (it pulls along the fibres toward the bone insertion)");
+        }
+        if !(0.0..=1.0).contains(&activation) {
+            bail!("{place}: activation {activation} for {name} is invalid: expected 0 (rest) ..= 1 (full activation)");
+        }
+        Ok(())
+    };
+    if args.muscle.eq_ignore_ascii_case("all") {
+        let Some(path) = &args.activations else {
+            bail!("--muscle all needs --activations FILE.toml with the forces and activations of each muscle");
+        };
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let file: ActivationFile = toml::from_str(&text).with_context(|| {
+            format!(
+                "{}: expected [[muscle]] tables with name, force (N), activation (0..1)",
+                path.display()
+            )
+        })?;
+        let mut out = Vec::new();
+        for (k, m) in file.muscle.iter().enumerate() {
+            check(
+                &m.name,
+                m.force,
+                m.activation,
+                &format!("{}: muscle entry {}", path.display(), k + 1),
+            )?;
+            out.push((m.name.clone(), m.force, m.activation));
+        }
+        if out.is_empty() {
+            bail!("{}: no [[muscle]] entries", path.display());
+        }
+        Ok(out)
+    } else {
+        if args.activations.is_some() {
+            bail!("--activations FILE is used with --muscle all");
+        }
+        check(
+            &args.muscle,
+            args.force,
+            args.activation,
+            "--muscle/--force/--activation",
+        )?;
+        Ok(vec![(args.muscle.clone(), args.force, args.activation)])
+    }
+}
+
+/// The outcome of a muscle solve on an atlas.
+pub struct MuscleRun {
+    pub atlas: Atlas,
+    pub solution: StaticSolution,
+    pub time_generate: f64,
+    pub time_solve: f64,
+}
+
+/// Builds the atlas, applies the muscles' activations and forces, solves linearly.
+pub fn solve_muscles(params: &AtlasParams, inputs: &[(String, f64, f64)]) -> Result<MuscleRun> {
+    let t = Instant::now();
+    let mut atlas = Atlas::generate(params)?;
+    for (name, _, a) in inputs {
+        atlas.set_activation(name, *a)?;
+    }
+    let time_generate = t.elapsed().as_secs_f64();
+    let forces: Vec<(&str, f64)> = inputs.iter().map(|(n, f, _)| (n.as_str(), *f)).collect();
+    let step = atlas.muscle_step("MUSCLES", &forces)?;
+    let t = Instant::now();
+    let solution = solve_static(&atlas.model, &step, &Options::default())?;
+    let time_solve = t.elapsed().as_secs_f64();
+    atlas.model.steps = vec![step];
+    Ok(MuscleRun {
+        atlas,
+        solution,
+        time_generate,
+        time_solve,
+    })
+}
+
+/// `face muscle`: solves and writes; returns the summary.
+pub fn muscle(args: &MuscleArgs) -> Result<serde_json::Value> {
+    let params = args.resolution.params()?;
+    let inputs = muscle_inputs(args)?;
+    let run = solve_muscles(&params, &inputs)?;
+    write_muscle_outputs(&args.out, &params, &inputs, &run)
+}
+
+fn write_muscle_outputs(
+    out: &Path,
+    params: &AtlasParams,
+    inputs: &[(String, f64, f64)],
+    run: &MuscleRun,
+) -> Result<serde_json::Value> {
+    let t = Instant::now();
+    let atlas = &run.atlas;
+    let model = &atlas.model;
+    let u = &run.solution.u;
+    output::ensure_dir(out)?;
+    results::write_static_vtu(&out.join("face.vtu"), model, &run.solution)?;
+    let u3 = results::nodal_vectors(u, 3);
+    maxillo_io::csv::write_displacements(
+        &out.join("displacements.csv"),
+        &model.mesh.node_labels,
+        &u3,
+    )
+    .context("cannot write displacements.csv")?;
+    let mag: Vec<f64> = u3
+        .iter()
+        .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
+        .collect();
+    let tris = atlas.skin_triangles();
+    let before = surface(&model.mesh.coords, &tris, None, None);
+    let after = surface(&model.mesh.coords, &tris, Some(u), Some(&|a| mag[a]));
+    let pictures = vec![
+        save(out, "before_front.png", &before, View::Front)?,
+        save(out, "after_front.png", &after, View::Front)?,
+        save(out, "before_profile.png", &before, View::Profile)?,
+        save(out, "after_profile.png", &after, View::Profile)?,
+    ];
+    let (umax, node) = results::max_displacement(model, &run.solution);
+    let mut marks = serde_json::Map::new();
+    for (name, &a) in &atlas.landmarks {
+        marks.insert(
+            name.clone(),
+            json!({
+                "node": model.mesh.node_labels[a],
+                "position": model.mesh.coords[a],
+                "displacement": u3[a],
+                "magnitude": mag[a],
+            }),
+        );
+    }
+    let st = &run.solution.stats;
+    let tm = &st.timings;
+    let summary = json!({
+        "units": "mm, N, MPa; DICOM LPS coordinates (x left, y posterior, z superior)",
+        "analysis": "linear static, small deformation; bone-attached nodes fixed",
+        "force_distribution": "uniform body force along the fibres (toward the bone insertion) over the muscle volume, lumped equally on each element's nodes; magnitudes sum to the force",
+        "muscles": inputs.iter().map(|(n, f, a)| json!({
+            "name": n, "sets": muscles::resolve(n).unwrap_or_default(), "force_n": f, "activation": a,
+        })).collect::<Vec<_>>(),
+        "params": params,
+        "elements": model.mesh.elements.len(),
+        "nodes": model.mesh.num_nodes(),
+        "max_displacement": umax,
+        "max_displacement_node": node,
+        "landmarks": marks,
+        "solver": {
+            "method": "sparse supernodal Cholesky (faer)",
+            "ordering": st.ordering,
+            "dofs": st.equations,
+            "nonzeros": st.nonzeros,
+            "factor_nonzeros": st.factor_nonzeros,
+            "factor_gflop": st.factor_flops / 1e9,
+            "time_s": {"assemble": tm.assemble, "order": tm.order, "symbolic": tm.symbolic, "factor": tm.factor, "solve": tm.solve},
+        },
+        "time_s": { "generate": run.time_generate, "solve": run.time_solve, "write": t.elapsed().as_secs_f64() },
+        "outputs": ([vec!["face.vtu".to_string(), "displacements.csv".to_string()], pictures].concat()),
+    });
+    output::write_json(&out.join("summary.json"), &summary)?;
+    Ok(summary)
+}
+
+/// The demo's face stage: the atlas and the left zygomaticus major pulling with 1 N
+/// (Figures 3 and 4), written to `out/face/` (atlas files) and `out/face/zygomaticus/`.
+///
+/// # Errors
+/// When the atlas cannot be built or solved, or a file cannot be written.
+#[allow(dead_code)] // the face stage of `maxillo demo`
+pub fn demo(out: &Path) -> Result<serde_json::Value> {
+    let dir = out.join("face");
+    let atlas_summary = atlas(&AtlasArgs {
+        out: dir.clone(),
+        resolution: Resolution {
+            refine: 1,
+            columns: None,
+            rows: None,
+            layers: None,
+        },
+        calculix: false,
+    })?;
+    let params = AtlasParams::default();
+    let inputs = vec![("ZYGOMATICUS_MAJOR_L".to_string(), 1.0, 0.0)];
+    let run = solve_muscles(&params, &inputs)?;
+    let muscle_summary = write_muscle_outputs(&dir.join("zygomaticus"), &params, &inputs, &run)?;
+    Ok(json!({ "atlas": atlas_summary, "zygomaticus_major_1n": muscle_summary }))
+}
