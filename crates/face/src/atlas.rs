@@ -152,7 +152,7 @@ pub enum AtlasError {
     Head(ParamError),
     #[error("the head's surfaces cannot be meshed: {what}")]
     Geometry { what: String },
-    #[error("at this resolution ({columns} columns, {rows} rows, {layers} layers per tissue) element {element} ({kind}) is inverted or degenerate (scaled Jacobian {scaled_jacobian:.3}); choose a finer resolution")]
+    #[error("at this resolution ({columns} columns, {rows} rows, {layers} layers per tissue) element {element} ({kind}) is inverted or degenerate (smallest corner scaled Jacobian {scaled_jacobian:.3}, or a non-positive Jacobian at a Gauss point); choose a finer or better balanced resolution")]
     Inverted {
         columns: usize,
         rows: usize,
