@@ -4,6 +4,7 @@
 //! config, then calls the library crates. Every error that reaches `main` is reported as one
 //! paragraph on stderr with exit code 2; nothing is left half-written.
 
+mod airway;
 mod ct;
 mod demo;
 mod example;
@@ -43,6 +44,9 @@ enum Command {
     /// The generic face model (atlas) and its muscles (mm, N, MPa).
     #[command(subcommand)]
     Face(face::Command),
+    /// Upper-airway model for sleep apnea: velum and airflow (SI units).
+    #[command(subcommand)]
+    Airway(airway::Command),
     /// Run the whole pipeline on built-in data.
     Demo(demo::Args),
 }
@@ -54,6 +58,7 @@ fn main() -> ExitCode {
         Command::Example(ex) => example::run(&ex),
         Command::Ct(cmd) => ct::run(&cmd),
         Command::Face(cmd) => face::run(&cmd),
+        Command::Airway(cmd) => airway::run(&cmd),
         Command::Demo(args) => demo::run(&args),
     };
     match result {
