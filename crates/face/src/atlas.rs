@@ -115,7 +115,7 @@ impl AtlasParams {
                 expected,
             })
         };
-        if self.columns < 4 || self.columns > 400 || self.columns % 2 != 0 {
+        if self.columns < 4 || self.columns > 400 || !self.columns.is_multiple_of(2) {
             return bad("columns", self.columns as f64, "an even number, 4 ..= 400");
         }
         if self.rows < 2 || self.rows > 200 {
@@ -424,14 +424,15 @@ impl Atlas {
             let below = j + 1 == slit;
             for i in -n..n {
                 let quad = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
-                let tris: Option<[[usize; 3]; 2]> = if i == corner - 1 && j == slit {
-                    Some([[0, 1, 3], [1, 2, 3]]) // left, above: fan around corner (1)
-                } else if i == -corner && j == slit {
-                    Some([[0, 1, 2], [0, 2, 3]]) // right, above: fan around corner (0)
-                } else if i == corner - 1 && j + 1 == slit {
-                    Some([[0, 1, 2], [0, 2, 3]]) // left, below: fan around corner (2)
-                } else if i == -corner && j + 1 == slit {
-                    Some([[0, 1, 3], [1, 2, 3]]) // right, below: fan around corner (3)
+                // lip ends: split along the diagonal through the mouth corner (local 1 left
+                // above, 0 right above, 2 left below, 3 right below)
+                let left = i == corner - 1;
+                let right = i == -corner;
+                let above = j == slit;
+                let tris: Option<[[usize; 3]; 2]> = if (left && above) || (right && below) {
+                    Some([[0, 1, 3], [1, 2, 3]])
+                } else if (right && above) || (left && below) {
+                    Some([[0, 1, 2], [0, 2, 3]])
                 } else {
                     None
                 };
@@ -552,12 +553,11 @@ impl Atlas {
         )?;
         let ray_of = |c: &(i64, i64, bool)| -> Ray {
             let (i, j, below) = *c;
-            let r = if below && j == slit && g.in_slit(i) {
+            if below && j == slit && g.in_slit(i) {
                 lower_rays[&i.abs()]
             } else {
                 rays[&(i.abs(), j)]
-            };
-            r
+            }
         };
         // Left cells (columns >= 0) are labelled; the right ones are their mirror images.
         let mirror_muscle = |mi: usize| match defs[mi].side {
@@ -603,7 +603,7 @@ impl Atlas {
         }
         // A muscle too thin for this resolution gets its nearest element.
         for (mi, d) in defs.iter().enumerate() {
-            if d.side == Some(Side::Right) || muscle_of.iter().any(|&x| x == Some(mi)) {
+            if d.side == Some(Side::Right) || muscle_of.contains(&Some(mi)) {
                 continue;
             }
             let (_, e, pi, seg) = best_fallback[mi];
