@@ -4,6 +4,10 @@
 //! 2. A 3D deck (`DIR/slab/`): a two-layer soft-tissue slab of hexahedra and wedges
 //!    (E = 15 and 6.2 kPa, nu = 0.49) indented by 1 mm, written as an Abaqus deck and solved
 //!    through `maxillo solve` exactly as a user's deck would be.
+//! 3. CT to surfaces (`DIR/ct/`): a synthetic head CT, its skin and skull surfaces by
+//!    marching cubes, and renders of both.
+//! 4. The face atlas (`DIR/face/`): the generic face model and the zygomaticus major pulling
+//!    with 1 N (the paper's Figures 3-4).
 //!
 //! Every part writes its own summary.json; `DIR/summary.json` collects the headline numbers.
 
@@ -154,6 +158,10 @@ pub fn run(args: &Args) -> Result<()> {
         mass: "consistent".into(),
         threads: None,
     })?;
+    eprintln!("maxillo demo: synthetic head CT -> skin and skull surfaces");
+    let ct = crate::ct::demo(&args.out)?;
+    eprintln!("maxillo demo: face atlas and the zygomaticus major at 1 N");
+    let face = crate::face::demo(&args.out)?;
     let summary = json!({
         "demo": "maxillo",
         "parts": {
@@ -167,6 +175,8 @@ pub fn run(args: &Args) -> Result<()> {
                 "max_displacement_mm": slab["max_displacement"],
                 "solve_time_s": slab["time_s"]["total"],
             },
+            "ct": ct,
+            "face": face,
         },
         "wall_time_s": t0.elapsed().as_secs_f64(),
     });

@@ -252,7 +252,6 @@ fn unsupported_keywords_are_errors() {
     for kw in [
         "*EQUATION\n2\n1, 1, 1.0, 2, 1, -1.0",
         "*CONTACT PAIR, INTERACTION=I\nA, B",
-        "*DYNAMIC\n0.1, 1",
         "*FREQUENCY\n10",
         "*SPRING, ELSET=S\n1",
         "*TRANSFORM, NSET=BOTTOM\n1, 0, 0, 0, 1, 0",
@@ -261,7 +260,7 @@ fn unsupported_keywords_are_errors() {
         "*FOO",
     ] {
         let keyword = kw.lines().next().unwrap().split(',').next().unwrap();
-        let at = if ["*DYNAMIC", "*FREQUENCY", "*DSLOAD"].contains(&keyword) {
+        let at = if ["*FREQUENCY", "*DSLOAD"].contains(&keyword) {
             "*CLOAD"
         } else {
             "*NSET"
@@ -370,7 +369,12 @@ fn misplaced_keywords() {
         "*END STEP",
         "must close a *STEP",
     );
-    check("*STATIC\n", "", "*STEP", "a procedure keyword (*STATIC)");
+    check(
+        "*STATIC\n",
+        "",
+        "*STEP",
+        "a procedure keyword (*STATIC or *DYNAMIC)",
+    );
     let e = parse_str("1, 2, 3\n*NODE\n1, 0, 0\n", "deck.inp").unwrap_err();
     assert_eq!(e.line(), Some(1));
 }
