@@ -156,7 +156,6 @@ pub fn run(cmd: &Command) -> Result<()> {
 ///
 /// # Errors
 /// Any failure of the simulations or of writing the files.
-#[allow(dead_code)] // for the built-in pipeline
 pub fn demo(out: &Path) -> Result<Value> {
     let args = SweepArgs {
         out: out.join("airway"),
@@ -168,7 +167,6 @@ pub fn demo(out: &Path) -> Result<Value> {
     sweep_command(&args)
 }
 
-#[allow(dead_code)]
 fn default_model() -> ModelArgs {
     ModelArgs {
         geometry: None,

@@ -8,6 +8,8 @@
 //!    marching cubes, and renders of both.
 //! 4. The face atlas (`DIR/face/`): the generic face model and the zygomaticus major pulling
 //!    with 1 N (the paper's Figures 3-4).
+//! 5. The airway (`DIR/airway/`): the velum coupled to the airflow over a breath, for
+//!    pmax = 200, 400, 800 Pa and E = 5, 10, 20 kPa (the paper's Figures 11-12).
 //!
 //! Every part writes its own summary.json; `DIR/summary.json` collects the headline numbers.
 
@@ -162,6 +164,8 @@ pub fn run(args: &Args) -> Result<()> {
     let ct = crate::ct::demo(&args.out)?;
     eprintln!("maxillo demo: face atlas and the zygomaticus major at 1 N");
     let face = crate::face::demo(&args.out)?;
+    eprintln!("maxillo demo: airway sweep (pmax and velum stiffness)");
+    let airway = crate::airway::demo(&args.out)?;
     let summary = json!({
         "demo": "maxillo",
         "parts": {
@@ -177,6 +181,7 @@ pub fn run(args: &Args) -> Result<()> {
             },
             "ct": ct,
             "face": face,
+            "airway": airway,
         },
         "wall_time_s": t0.elapsed().as_secs_f64(),
     });
