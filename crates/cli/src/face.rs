@@ -508,7 +508,6 @@ fn write_muscle_outputs(
 ///
 /// # Errors
 /// When the atlas cannot be built or solved, or a file cannot be written.
-#[allow(dead_code)] // the face stage of `maxillo demo`
 pub fn demo(out: &Path) -> Result<serde_json::Value> {
     let dir = out.join("face");
     let atlas_summary = atlas(&AtlasArgs {

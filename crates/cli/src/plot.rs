@@ -119,14 +119,12 @@ pub fn mesh_panels(path: &Path, panels: &[MeshPanel], columns: usize, title: &st
 }
 
 /// One curve of a line plot.
-#[allow(dead_code)]
 pub struct Curve {
     pub label: String,
     pub points: Vec<(f64, f64)>,
 }
 
 /// A line plot with a legend.
-#[allow(dead_code)]
 pub fn lines(path: &Path, title: &str, xlabel: &str, ylabel: &str, curves: &[Curve]) -> Result<()> {
     let (mut xmin, mut xmax, mut ymin, mut ymax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for c in curves {

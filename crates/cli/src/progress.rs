@@ -31,20 +31,6 @@ impl Progress {
         }
     }
 
-    /// A bar of `len` steps for a loop; `None` off a terminal.
-    #[allow(dead_code)]
-    pub fn bar(&self, len: u64, msg: &str) -> Option<ProgressBar> {
-        self.bar.as_ref().map(|_| {
-            let b = ProgressBar::new(len);
-            b.set_style(
-                ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} ({eta})")
-                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
-            );
-            b.set_message(msg.to_string());
-            b
-        })
-    }
-
     pub fn finish(&self) {
         if let Some(b) = &self.bar {
             b.finish_and_clear();
