@@ -320,10 +320,15 @@ pub fn solve_static(
     for (eq, &g) in dofs.equations.iter().enumerate() {
         rhs[eq] = f_ext[g];
     }
-    let pattern = solver.pattern().clone();
-    assembly::assemble(&model.mesh, &dofs, &pattern, &mut values, &mut rhs, |e| {
-        element_stiffness(model, e).map(|k| (k, None))
-    })?;
+    assembly::assemble(
+        &model.mesh,
+        &dofs,
+        solver.pattern(),
+        &mut values,
+        &mut rhs,
+        |e| element_stiffness(model, e).map(|k| (k, None)),
+    )?;
+    let nonzeros = solver.pattern().nnz();
     let t_assemble = t.elapsed().as_secs_f64();
 
     let precision = match options.precision {
@@ -334,9 +339,8 @@ pub fn solve_static(
     };
     let t = Instant::now();
     solver
-        .factor_with(&values, precision)
+        .factor_owned(values, precision)
         .map_err(|e| singular_error(model, &dofs, e))?;
-    drop(values);
     let t_factor = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let info = solver
@@ -354,7 +358,7 @@ pub fn solve_static(
         reactions,
         stats: Stats {
             equations: n,
-            nonzeros: pattern.nnz(),
+            nonzeros,
             factor_nonzeros: solver.factor_nnz(),
             factor_flops: solver.factor_flops(),
             ordering: ordering_name,

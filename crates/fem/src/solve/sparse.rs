@@ -226,6 +226,19 @@ impl CholeskySolver {
         values: &[f64],
         precision: Precision,
     ) -> Result<Precision, SparseError> {
+        self.factor_owned(values.to_vec(), precision)
+    }
+
+    /// As [`Self::factor_with`], taking the values: a mixed-precision factorization keeps
+    /// them for the refinement instead of a copy, which saves one matrix of memory.
+    ///
+    /// # Errors
+    /// [`SparseError::NotPositiveDefinite`] when the double-precision factorization fails.
+    pub fn factor_owned(
+        &mut self,
+        values: Vec<f64>,
+        precision: Precision,
+    ) -> Result<Precision, SparseError> {
         self.factored = Factored::None;
         if precision == Precision::Mixed {
             let single: Vec<f32> = values.iter().map(|&v| v as f32).collect();
@@ -235,8 +248,9 @@ impl CholeskySolver {
             let mut l = std::mem::take(&mut self.l_single);
             let ok = self.numeric(&mut l, &single).is_ok();
             self.l_single = l;
+            drop(single);
             if ok {
-                self.a_values = values.to_vec();
+                self.a_values = values;
                 self.l_values = Vec::new();
                 self.factored = Factored::Single;
                 return Ok(Precision::Mixed);
@@ -247,7 +261,7 @@ impl CholeskySolver {
             self.l_values = vec![0.0; self.symbolic.len_val()];
         }
         let mut l = std::mem::take(&mut self.l_values);
-        let result = self.numeric(&mut l, values);
+        let result = self.numeric(&mut l, &values);
         self.l_values = l;
         result?;
         self.factored = Factored::Double;
@@ -359,7 +373,7 @@ impl CholeskySolver {
         }
         // Too ill-conditioned for single precision: factor in double and solve directly.
         let a = std::mem::take(&mut self.a_values);
-        self.factor_with(&a, Precision::Double)?;
+        self.factor_owned(a, Precision::Double)?;
         rhs.copy_from_slice(&b);
         self.triangular_solve(&self.l_values, rhs);
         Ok(SolveInfo::default())
