@@ -37,7 +37,7 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 use thiserror::Error;
 
-use super::stiffness::{self, ElementError};
+use super::stiffness::{self, pressure_basis, pressure_functions, ElementError};
 use super::{shape, Analysis, ElementType, Shape, Technique};
 use crate::material::hyperelastic::{
     inverse_spd, to_voigt, voigt_outer, voigt_sym_product, Hyperelastic, InitialModuli,
@@ -198,23 +198,6 @@ pub fn isochoric(c: &Matrix3<f64>, law: impl Fn(&Matrix3<f64>) -> StressTangent)
 /// True for zero, negative and NaN values.
 fn not_positive(x: f64) -> bool {
     x.is_nan() || x <= 0.0
-}
-
-/// Pressure functions of a hybrid element (the small-strain hybrid element's space).
-fn pressure_functions(shape: Shape) -> usize {
-    match shape {
-        Shape::Quad8 => 3,
-        Shape::Hex20 | Shape::Wedge15 => 4,
-        _ => 1,
-    }
-}
-
-fn pressure_basis(np: usize, x: &[f64; 3], centre: &[f64; 3], size: f64) -> Vec<f64> {
-    let mut psi = vec![1.0];
-    for k in 0..np - 1 {
-        psi.push((x[k] - centre[k]) / size);
-    }
-    psi
 }
 
 /// One quadrature point of the reference configuration.

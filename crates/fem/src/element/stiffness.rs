@@ -134,8 +134,9 @@ pub fn b_matrix(dndx: &[[f64; 3]], dpn: usize) -> DMatrix<f64> {
     b
 }
 
-/// Number of pressure (volumetric projection) functions of a hybrid element.
-fn pressure_functions(shape: Shape) -> usize {
+/// Number of pressure (volumetric projection) functions of a hybrid element, shared by the
+/// small-strain and the finite-strain hybrid elements.
+pub(crate) fn pressure_functions(shape: Shape) -> usize {
     match shape {
         Shape::Quad8 => 3,
         Shape::Hex20 | Shape::Wedge15 => 4,
@@ -143,7 +144,8 @@ fn pressure_functions(shape: Shape) -> usize {
     }
 }
 
-fn pressure_basis(np: usize, x: &[f64; 3], centre: &[f64; 3], size: f64) -> Vec<f64> {
+/// The pressure basis (1, then the coordinates about the centre scaled by the size).
+pub(crate) fn pressure_basis(np: usize, x: &[f64; 3], centre: &[f64; 3], size: f64) -> Vec<f64> {
     let mut psi = vec![1.0];
     for k in 0..np - 1 {
         psi.push((x[k] - centre[k]) / size);

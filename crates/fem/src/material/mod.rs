@@ -49,25 +49,6 @@ pub enum LinearElastic {
     Orthotropic { d: [f64; 9] },
 }
 
-fn check(
-    material: &str,
-    what: &'static str,
-    value: f64,
-    ok: bool,
-    expected: &'static str,
-) -> Result<(), MaterialError> {
-    if ok && value.is_finite() {
-        Ok(())
-    } else {
-        Err(MaterialError::InvalidConstant {
-            material: material.to_string(),
-            what,
-            value,
-            expected,
-        })
-    }
-}
-
 impl LinearElastic {
     /// Checks the constants; `material` names the material in the error.
     ///
@@ -77,8 +58,8 @@ impl LinearElastic {
     pub fn validate(&self, material: &str) -> Result<(), MaterialError> {
         match *self {
             LinearElastic::Isotropic { young, poisson } => {
-                check(material, "E", young, young > 0.0, "E > 0")?;
-                check(
+                hyperelastic::require(material, "E", young, young > 0.0, "E > 0")?;
+                hyperelastic::require(
                     material,
                     "nu",
                     poisson,
@@ -90,10 +71,10 @@ impl LinearElastic {
                 e, g12, g13, g23, ..
             } => {
                 for (what, v) in [("E1", e[0]), ("E2", e[1]), ("E3", e[2])] {
-                    check(material, what, v, v > 0.0, "E > 0")?;
+                    hyperelastic::require(material, what, v, v > 0.0, "E > 0")?;
                 }
                 for (what, v) in [("G12", g12), ("G13", g13), ("G23", g23)] {
-                    check(material, what, v, v > 0.0, "G > 0")?;
+                    hyperelastic::require(material, what, v, v > 0.0, "G > 0")?;
                 }
                 if self.compliance().cholesky().is_none() {
                     return Err(MaterialError::NotPositiveDefinite {
@@ -103,7 +84,7 @@ impl LinearElastic {
             }
             LinearElastic::Orthotropic { d } => {
                 for v in d {
-                    check(material, "D", v, true, "a finite number")?;
+                    hyperelastic::require(material, "D", v, true, "a finite number")?;
                 }
             }
         }
