@@ -12,6 +12,11 @@
 //! pressure (CPAP) raises both ends of the channel but not the back side. The free end
 //! (uvula tip) faces the oropharynx and carries the downstream pressure.
 //!
+//! Lateral attachment: each channel-side node is held by a spring toward its rest
+//! position, the transverse bending stiffness of the velum between its lateral
+//! attachments times the node's share of the surface (see
+//! [`crate::velum::Geometry::lateral_support`]).
+//!
 //! Contact: the wall is the line y = 0. A channel-side node that passes it receives a
 //! penalty force `penalty * penetration * (its share of the channel area)` pushing it back,
 //! so the velum touches the wall with a small, controlled penetration; the area is
@@ -55,6 +60,10 @@ pub struct CoupledVelum<'a> {
     tip_unit: Vec<f64>,
     /// Channel area share of each channel node, m^2 (for the penalty).
     share: Vec<f64>,
+    /// The channel faces' quadrature: abscissa of each point and the full-dof nodal
+    /// forces of a unit pressure there (the consistent load of p(x) is their sum
+    /// weighted by p at each point).
+    channel_quadrature: Vec<(f64, Vec<(usize, f64)>)>,
     x_ref: Vec<f64>,
 }
 
@@ -80,7 +89,7 @@ impl<'a> CoupledVelum<'a> {
     ) -> Result<Self, AirwayError> {
         law.validate()?;
         command.validate()?;
-        let structure = LinearStructure::new(
+        let mut structure = LinearStructure::new(
             &velum.model,
             &velum.fixed,
             maxillo_fem::element::mass::MassKind::Lumped,
@@ -109,11 +118,25 @@ impl<'a> CoupledVelum<'a> {
         let back_unit = unit(&velum.back_faces);
         let tip_unit = unit(&velum.tip_faces);
         let channel_unit = unit(&velum.channel_faces);
-        let share = velum
+        let share: Vec<f64> = velum
             .channel_nodes
             .iter()
             .map(|&n| channel_unit[2 * n + 1].abs())
             .collect();
+        let (geom, tissue) = (&velum.geometry, &velum.tissue);
+        let springs: Vec<(usize, usize, f64)> = velum
+            .channel_nodes
+            .iter()
+            .zip(&share)
+            .map(|(&n, &a)| {
+                let k = geom.lateral_support(mesh.coords[n][0], tissue.young, tissue.poisson);
+                (n, 1, k * a)
+            })
+            .collect();
+        structure
+            .add_springs(&springs)
+            .map_err(|e| AirwayError::Model(e.to_string()))?;
+        let channel_quadrature = quadrature(velum);
         let x_ref = velum
             .channel_nodes
             .iter()
@@ -129,6 +152,7 @@ impl<'a> CoupledVelum<'a> {
             back_unit,
             tip_unit,
             share,
+            channel_quadrature,
             x_ref,
         })
     }
@@ -182,19 +206,10 @@ impl<'a> CoupledVelum<'a> {
         let mesh = &self.velum.model.mesh;
         let sol = &state.solution;
         let mut f = vec![0.0; u_full.len()];
-        let w = self.velum.geometry.width;
-        for &(e, face) in &self.velum.channel_faces {
-            let el = &mesh.elements[e];
-            let coords = mesh.element_coords(e);
-            let fe = surface_load_with(el.kind, &coords, face, w, |x, n| {
-                let p = sol.pressure(x[0]);
-                [-p * n[0], -p * n[1], 0.0]
-            });
-            if let Some(fe) = fe {
-                for (a, &nn) in el.nodes.iter().enumerate() {
-                    f[2 * nn] += fe[2 * a];
-                    f[2 * nn + 1] += fe[2 * a + 1];
-                }
+        for (x, forces) in &self.channel_quadrature {
+            let p = sol.pressure(*x);
+            for &(g, c) in forces {
+                f[g] += p * c;
             }
         }
         let p_tip = sol.p2;
@@ -234,6 +249,9 @@ impl SecondOrderSystem for CoupledVelum<'_> {
     fn internal_force(&self, u: &[f64], out: &mut [f64]) {
         self.structure.internal_force(u, out)
     }
+    fn restoring_force(&self, u: &[f64], v: &[f64], out: &mut [f64], scratch: &mut [f64]) {
+        self.structure.restoring_force(u, v, out, scratch)
+    }
     fn tangent_mul(&self, u: &[f64], du: &[f64], out: &mut [f64]) {
         self.structure.tangent_mul(u, du, out)
     }
@@ -247,4 +265,41 @@ impl SecondOrderSystem for CoupledVelum<'_> {
             *o = f[g];
         }
     }
+}
+
+/// The channel faces' quadrature points and the nodal forces of a unit pressure at each,
+/// taken from the consistent surface load by applying the pressure at one point at a time.
+fn quadrature(velum: &Velum) -> Vec<(f64, Vec<(usize, f64)>)> {
+    let mesh = &velum.model.mesh;
+    let w = velum.geometry.width;
+    let mut out = Vec::new();
+    for &(e, face) in &velum.channel_faces {
+        let el = &mesh.elements[e];
+        let coords = mesh.element_coords(e);
+        let points = std::cell::RefCell::new(Vec::new());
+        let _ = surface_load_with(el.kind, &coords, face, w, |x, _| {
+            points.borrow_mut().push(x);
+            [0.0; 3]
+        });
+        for q in points.into_inner() {
+            let fe = surface_load_with(el.kind, &coords, face, w, |x, n| {
+                if x == q {
+                    [-n[0], -n[1], 0.0]
+                } else {
+                    [0.0; 3]
+                }
+            });
+            if let Some(fe) = fe {
+                let forces = el
+                    .nodes
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(a, &nn)| [(2 * nn, fe[2 * a]), (2 * nn + 1, fe[2 * a + 1])])
+                    .filter(|&(_, c)| c != 0.0)
+                    .collect();
+                out.push((q[0], forces));
+            }
+        }
+    }
+    out
 }

@@ -32,18 +32,24 @@ pub struct Geometry {
     pub width: f64,
     /// Area of the oropharynx past the velum's tip, m^2 (the channel widens there).
     pub outlet_area: f64,
+    /// Transverse span between the velum's lateral attachments (the palatopharyngeal
+    /// arches), m; 0 for a velum free along its sides (the pure plane-strain model).
+    /// See [`Geometry::lateral_support`].
+    pub lateral_span: f64,
 }
 
 impl Default for Geometry {
     fn default() -> Self {
         Geometry {
             length: 0.030,
-            // Thick at the palate, thin at the uvula: mean 5 mm.
-            thickness: vec![[0.0, 0.0065], [1.0, 0.0035]],
-            // The velum hangs toward the wall: the gap narrows to its minimum near the tip.
-            gap: vec![[0.0, 0.010], [0.8, 0.0035], [1.0, 0.003]],
+            // Thin at the palatine aponeurosis, thickest at the free end: mean 5 mm.
+            thickness: vec![[0.0, 0.003], [1.0, 0.007]],
+            // The velum hangs toward the wall: the gap narrows to its minimum at the tip,
+            // 4 mm (a retropalatal area of 120 mm^2).
+            gap: vec![[0.0, 0.010], [0.8, 0.0045], [1.0, 0.004]],
             width: 0.030,
             outlet_area: 6.0e-4,
+            lateral_span: 0.020,
         }
     }
 }
@@ -112,6 +118,13 @@ impl Geometry {
         positive("velum length", self.length, "m")?;
         positive("channel width", self.width, "m")?;
         positive("outlet area", self.outlet_area, "m^2")?;
+        if !(self.lateral_span.is_finite() && self.lateral_span >= 0.0) {
+            return Err(AirwayError::parameter(
+                "lateral span",
+                self.lateral_span,
+                ">= 0 m (0: no lateral attachment)",
+            ));
+        }
         for (name, prof) in [("thickness", &self.thickness), ("gap", &self.gap)] {
             if prof.is_empty() {
                 return Err(AirwayError::Geometry(format!(
@@ -151,6 +164,25 @@ impl Geometry {
             }
         }
         Ok(())
+    }
+
+    /// Stiffness per unit area (Pa/m) of the lateral attachment at abscissa x, for Young's
+    /// modulus `young` and Poisson's ratio `poisson`.
+    ///
+    /// The plane-strain model sees the velum as a strip free along its sides: a cantilever
+    /// from the hard palate whose tip moves about 0.7 mm per pascal of suction at 10 kPa,
+    /// so any breath closes it. The soft palate is in fact attached along its sides as
+    /// well. Across the width, each section is a plate strip of span b (the lateral span)
+    /// clamped at both ends; its mean deflection under a pressure q is
+    /// q b^4 / (720 D), D = E h^3 / (12 (1 - nu^2)), which the channel-side surface
+    /// receives as an elastic support k = 720 D / b^4 = 60 E h^3 / ((1 - nu^2) b^4). It
+    /// scales with E like the rest of the velum. Zero when the span is zero.
+    pub fn lateral_support(&self, x: f64, young: f64, poisson: f64) -> f64 {
+        if self.lateral_span <= 0.0 {
+            return 0.0;
+        }
+        let h = profile_at(&self.thickness, x / self.length);
+        60.0 * young * h.powi(3) / ((1.0 - poisson * poisson) * self.lateral_span.powi(4))
     }
 
     /// Mean thickness, m.

@@ -37,7 +37,7 @@ pub enum Command {
 /// Model options shared by every airway command.
 #[derive(clap::Args, Debug, Clone)]
 pub struct ModelArgs {
-    /// Velum and channel geometry (TOML: length, width, thickness, gap, outlet_area; m).
+    /// Velum and channel geometry (TOML: length, width, thickness, gap, outlet_area, lateral_span; m).
     #[arg(long)]
     pub geometry: Option<PathBuf>,
     /// Transverse width of the channel and the velum, m (overrides the geometry).
@@ -192,7 +192,7 @@ fn setup_of(m: &ModelArgs, young: f64, command: Breath) -> Result<Setup> {
                 .with_context(|| format!("cannot read the geometry file {}", path.display()))?;
             let g: Geometry = toml::from_str(&text).map_err(|e| {
                 anyhow::anyhow!(
-                    "the geometry file {} is not valid ({}); expected TOML with length, width, outlet_area (m, m^2) and thickness, gap profiles as [[x / length, m], ...]",
+                    "the geometry file {} is not valid ({}); expected TOML with length, width, lateral_span, outlet_area (m, m^2) and thickness, gap profiles as [[x / length, m], ...]",
                     path.display(),
                     e.to_string().trim()
                 )

@@ -45,6 +45,8 @@ pub enum SolveError {
     },
     #[error("the stiffness matrix is singular at node {node}, dof {dof} (a mechanism or an unsupported part)")]
     Singular { node: u64, dof: usize },
+    #[error("spring on node index {node}, dof {dof}: stiffness {k} must be finite and >= 0, on a dof of the model")]
+    Spring { node: usize, dof: usize, k: f64 },
     #[error("{0}")]
     Sparse(sparse::SparseError),
     /// A finite-strain element that cannot be evaluated (not an inversion, which cuts the

@@ -2,7 +2,7 @@
 //! dofs, Rayleigh damping C = alpha M + beta K.
 
 use super::SecondOrderSystem;
-use crate::assembly::{self, DofMap};
+use crate::assembly::{self, Dof, DofMap};
 use crate::element::mass::{mass, MassKind};
 use crate::material::Rayleigh;
 use crate::model::Model;
@@ -29,6 +29,8 @@ pub struct LinearStructure {
     dofs: DofMap,
     pattern: SymmetricPattern,
     stiffness: Vec<f64>,
+    /// K with both triangles, row by row, for fast products.
+    full: FullMatrix,
     mass: MassMatrix,
     damping: Rayleigh,
     total_mass: f64,
@@ -128,14 +130,39 @@ impl LinearStructure {
                 }
             }
         };
+        let full = FullMatrix::new(&pattern, &stiffness);
         Ok(LinearStructure {
             dofs,
             pattern,
+            full,
             stiffness,
             mass,
             damping,
             total_mass,
         })
+    }
+
+    /// Adds grounded springs (Abaqus SPRING1): `(node, dof, k)` adds k to the stiffness
+    /// of that dof. Springs on fixed or unused dofs have no effect. Rayleigh damping's
+    /// beta K includes them.
+    ///
+    /// # Errors
+    /// [`SolveError::Spring`] for a negative or non-finite k, or a node or dof that is not
+    /// in the model.
+    pub fn add_springs(&mut self, springs: &[(usize, usize, f64)]) -> Result<(), SolveError> {
+        for &(node, dof, k) in springs {
+            let g = node * self.dofs.dpn + dof;
+            if !(k.is_finite() && k >= 0.0) || dof >= self.dofs.dpn || g >= self.dofs.dofs.len() {
+                return Err(SolveError::Spring { node, dof, k });
+            }
+            if let Dof::Free(eq) = self.dofs.dofs[g] {
+                if let Some(p) = self.pattern.position(eq, eq) {
+                    self.stiffness[p] += k;
+                }
+            }
+        }
+        self.full = FullMatrix::new(&self.pattern, &self.stiffness);
+        Ok(())
     }
 
     /// The dof numbering (free equations and fixed dofs).
@@ -173,7 +200,66 @@ impl LinearStructure {
 
     /// out = K x.
     pub fn stiffness_mul(&self, x: &[f64], out: &mut [f64]) {
-        sym_mul(&self.pattern, &self.stiffness, x, out);
+        self.full.mul(x, out);
+    }
+}
+
+/// A symmetric matrix stored with both triangles by rows (compressed sparse rows, 32-bit
+/// column indices): its product is a gather per row, without the scattered writes of the
+/// one-triangle product.
+#[derive(Debug)]
+struct FullMatrix {
+    row_ptr: Vec<usize>,
+    col: Vec<u32>,
+    val: Vec<f64>,
+}
+
+impl FullMatrix {
+    fn new(p: &SymmetricPattern, values: &[f64]) -> Self {
+        let n = p.n;
+        let mut count = vec![0usize; n + 1];
+        for j in 0..n {
+            for k in p.col_ptr[j]..p.col_ptr[j + 1] {
+                let i = p.row_idx[k];
+                count[i + 1] += 1;
+                if i != j {
+                    count[j + 1] += 1;
+                }
+            }
+        }
+        for i in 0..n {
+            count[i + 1] += count[i];
+        }
+        let row_ptr = count.clone();
+        let mut next = count;
+        let nnz = row_ptr[n];
+        let mut col = vec![0u32; nnz];
+        let mut val = vec![0.0; nnz];
+        for j in 0..n {
+            for k in p.col_ptr[j]..p.col_ptr[j + 1] {
+                let i = p.row_idx[k];
+                col[next[i]] = j as u32;
+                val[next[i]] = values[k];
+                next[i] += 1;
+                if i != j {
+                    col[next[j]] = i as u32;
+                    val[next[j]] = values[k];
+                    next[j] += 1;
+                }
+            }
+        }
+        FullMatrix { row_ptr, col, val }
+    }
+
+    fn mul(&self, x: &[f64], out: &mut [f64]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            let (a, b) = (self.row_ptr[i], self.row_ptr[i + 1]);
+            *o = self.col[a..b]
+                .iter()
+                .zip(&self.val[a..b])
+                .map(|(&c, &v)| v * x[c as usize])
+                .sum();
+        }
     }
 }
 
@@ -228,6 +314,31 @@ impl SecondOrderSystem for LinearStructure {
 
     fn internal_force(&self, u: &[f64], out: &mut [f64]) {
         self.stiffness_mul(u, out);
+    }
+
+    fn restoring_force(&self, u: &[f64], v: &[f64], out: &mut [f64], scratch: &mut [f64]) {
+        let Rayleigh { alpha, beta } = self.damping;
+        match &self.mass {
+            MassMatrix::Lumped(d) => {
+                // K u + beta K v + alpha M v = K (u + beta v) + alpha M v: one product.
+                for i in 0..u.len() {
+                    scratch[i] = u[i] + beta * v[i];
+                }
+                self.stiffness_mul(scratch, out);
+                if alpha != 0.0 {
+                    for i in 0..v.len() {
+                        out[i] += alpha * d[i] * v[i];
+                    }
+                }
+            }
+            MassMatrix::Consistent { .. } => {
+                self.internal_force(u, out);
+                self.damping_force(u, v, scratch);
+                for (o, s) in out.iter_mut().zip(scratch.iter()) {
+                    *o += s;
+                }
+            }
+        }
     }
 
     fn tangent_mul(&self, _u: &[f64], du: &[f64], out: &mut [f64]) {

@@ -47,6 +47,15 @@ pub trait SecondOrderSystem {
     fn damping_mul(&self, u: &[f64], dv: &[f64], out: &mut [f64]);
     /// out = f_ext(t, u, v); may depend on the current configuration.
     fn external_force(&self, t: f64, u: &[f64], v: &[f64], out: &mut [f64]);
+    /// out = f_int(u) + C(u) v, with `scratch` (dofs entries) free to use. Systems that can
+    /// fuse the two (K (u + beta v) under Rayleigh damping) override it.
+    fn restoring_force(&self, u: &[f64], v: &[f64], out: &mut [f64], scratch: &mut [f64]) {
+        self.internal_force(u, out);
+        self.damping_force(u, v, scratch);
+        for (o, s) in out.iter_mut().zip(scratch.iter()) {
+            *o += s;
+        }
+    }
 }
 
 /// The integrator.
@@ -297,10 +306,9 @@ fn residual<S: SecondOrderSystem + ?Sized>(
     out: &mut [f64],
 ) {
     system.external_force(t, u, v, out);
-    system.internal_force(u, &mut s.a);
-    system.damping_force(u, v, &mut s.b);
+    system.restoring_force(u, v, &mut s.a, &mut s.b);
     for i in 0..out.len() {
-        out[i] -= s.a[i] + s.b[i];
+        out[i] -= s.a[i];
     }
 }
 
@@ -522,6 +530,9 @@ where
     }
     fn internal_force(&self, u: &[f64], out: &mut [f64]) {
         self.structure.internal_force(u, out)
+    }
+    fn restoring_force(&self, u: &[f64], v: &[f64], out: &mut [f64], scratch: &mut [f64]) {
+        self.structure.restoring_force(u, v, out, scratch)
     }
     fn tangent_mul(&self, u: &[f64], du: &[f64], out: &mut [f64]) {
         self.structure.tangent_mul(u, du, out)
