@@ -35,13 +35,20 @@ fn main() {
     let fig11 = Setup::default();
     run("figure 11, 0.25 s, tsit45", &fig11);
     run(
+        "figure 11, 0.25 s, esdirk34",
+        &Setup {
+            method: Method::Esdirk34,
+            ..fig11.clone()
+        },
+    );
+    run(
         "figure 11, 0.25 s, bdf",
         &Setup {
             method: Method::Bdf,
             ..fig11.clone()
         },
     );
-    for method in [Method::Tsit45, Method::Bdf] {
+    for method in [Method::Tsit45, Method::Esdirk34] {
         let breath = Setup {
             command: Command::Sine {
                 pmax: 800.0,
