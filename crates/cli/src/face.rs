@@ -4,16 +4,16 @@
 //! `atlas.vtu` (sets, materials, fibres, layers as cell data), `atlas.inp` (a complete linear
 //! deck: mesh, sets, materials with per-element fibre orientations, bone-attached nodes fixed,
 //! one step with the left zygomaticus major pulling with 1 N), PNG renders of the skin and
-//! of the muscles (front and profile) and `summary.json` (sizes, mesh quality). With
-//! `--calculix` the deck uses C3D8/C3D6 instead of the hybrid C3D8H/C3D6H, which CalculiX 2.20
-//! rejects.
+//! of the muscles (front and profile, with the visible element edges) and `summary.json`
+//! (sizes, mesh quality). With `--calculix` the deck uses C3D8/C3D6 instead of the hybrid
+//! C3D8H/C3D6H, which CalculiX 2.20 rejects.
 //!
 //! `face muscle --muscle NAME --force N --out DIR` contracts a muscle (the paper's Figure 4:
 //! `--muscle zygomaticus-major-left --force 1`) with bone-attached nodes fixed, solves the
 //! linear problem and writes `face.vtu`, `displacements.csv`, renders before and after
-//! (displacement magnitude as colour, true scale) and `summary.json` (maximum displacement,
-//! every landmark's displacement, solver figures). `--muscle all --activations FILE.toml`
-//! takes per-muscle forces and activations:
+//! (displacement magnitude as colour, true scale, with the visible element edges) and
+//! `summary.json` (maximum displacement, every landmark's displacement, solver figures).
+//! `--muscle all --activations FILE.toml` takes per-muscle forces and activations:
 //!
 //! ```toml
 //! [[muscle]]
@@ -22,8 +22,14 @@
 //! activation = 0.5              # 0 (rest) ..= 1 (full)
 //! ```
 //!
-//! Units: mm, N, MPa; coordinates DICOM LPS. Large deformation (`--nonlinear`) is not
-//! offered yet.
+//! With `--nonlinear` the problem is solved in large deformation (`NLGEOM`): total-Lagrangian
+//! Newton-Raphson over `--increments` equal load increments (cut back automatically when one
+//! does not converge), passive skin neo-Hookean and the muscles the hyperelastic
+//! transversely isotropic muscle law about each element's fibre, with the linear laws'
+//! small-strain moduli; the forces keep their reference directions. `summary.json` then
+//! lists each increment's size, iterations and residuals.
+//!
+//! Units: mm, N, MPa; coordinates DICOM LPS.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -34,7 +40,9 @@ use maxillo_face::atlas::{Atlas, AtlasParams};
 use maxillo_face::muscles;
 use maxillo_face::quality;
 use maxillo_fem::element::{Analysis, ElementType, Shape, Technique};
+use maxillo_fem::model::Procedure;
 use maxillo_fem::solve::linear::{solve_static, Options, StaticSolution};
+use maxillo_fem::solve::newton::{self, NonlinearSolution, StepStart, System};
 use maxillo_io::deck::write::WriteOptions;
 use maxillo_io::vtu::{self, Values};
 use serde::Deserialize;
@@ -43,6 +51,7 @@ use serde_json::json;
 use crate::output;
 use crate::render::{self, View};
 use crate::results;
+use crate::solve;
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
@@ -116,6 +125,12 @@ pub struct MuscleArgs {
     /// TOML file of per-muscle forces and activations (with --muscle all).
     #[arg(long)]
     pub activations: Option<PathBuf>,
+    /// Large deformation (NLGEOM): total-Lagrangian Newton-Raphson with load increments.
+    #[arg(long)]
+    pub nonlinear: bool,
+    /// Equal load increments of --nonlinear, 1 ..= 1000 (cut back when one fails).
+    #[arg(long, default_value_t = 10, requires = "nonlinear")]
+    pub increments: usize,
     #[command(flatten)]
     pub resolution: Resolution,
 }
@@ -231,16 +246,19 @@ fn write_atlas_vtu(path: &Path, atlas: &Atlas) -> Result<()> {
     Ok(())
 }
 
-/// Triangle surface (vertices, triangles, optional per-vertex scalars) for the renderer.
+/// Surface for the renderer: vertices, triangles, the element edges, optional per-vertex
+/// scalars.
 struct Surface {
     vertices: Vec<[f64; 3]>,
     triangles: Vec<[u32; 3]>,
+    edges: Vec<[u32; 2]>,
     scalars: Option<Vec<f64>>,
 }
 
+/// The surface of element faces `faces` (node polygons), displaced by `u` when given.
 fn surface(
     coords: &[[f64; 3]],
-    tris: &[[usize; 3]],
+    faces: &[Vec<usize>],
     u: Option<&[f64]>,
     scalar: Option<&dyn Fn(usize) -> f64>,
 ) -> Surface {
@@ -248,10 +266,11 @@ fn surface(
     let mut vertices = Vec::new();
     let mut nodes = Vec::new();
     let mut triangles = Vec::new();
-    for t in tris {
-        let mut out = [0u32; 3];
-        for (k, &a) in t.iter().enumerate() {
-            out[k] = *index.entry(a).or_insert_with(|| {
+    let mut edges = std::collections::BTreeSet::new();
+    for f in faces {
+        let mut out = Vec::with_capacity(f.len());
+        for &a in f {
+            out.push(*index.entry(a).or_insert_with(|| {
                 let mut p = coords[a];
                 if let Some(u) = u {
                     for d in 0..3 {
@@ -261,22 +280,30 @@ fn surface(
                 vertices.push(p);
                 nodes.push(a);
                 (vertices.len() - 1) as u32
-            });
+            }));
         }
-        triangles.push(out);
+        for k in 1..out.len().saturating_sub(1) {
+            triangles.push([out[0], out[k], out[k + 1]]);
+        }
+        for k in 0..out.len() {
+            let (a, b) = (out[k], out[(k + 1) % out.len()]);
+            edges.insert([a.min(b), a.max(b)]);
+        }
     }
     Surface {
         scalars: scalar.map(|f| nodes.iter().map(|&a| f(a)).collect()),
         vertices,
         triangles,
+        edges: edges.into_iter().collect(),
     }
 }
 
 fn save(dir: &Path, name: &str, s: &Surface, view: View) -> Result<String> {
-    let img = render::render(
+    let img = render::render_with_edges(
         &s.vertices,
         &s.triangles,
         s.scalars.as_deref(),
+        &s.edges,
         view,
         (800, 800),
     );
@@ -286,7 +313,8 @@ fn save(dir: &Path, name: &str, s: &Surface, view: View) -> Result<String> {
 
 fn atlas_pictures(dir: &Path, atlas: &Atlas) -> Result<Vec<String>> {
     let coords = &atlas.model.mesh.coords;
-    let skin = surface(coords, &atlas.skin_triangles(), None, None);
+    let l = atlas.params.layers;
+    let skin = surface(coords, &atlas.layer_outer_faces(2 * l - 1), None, None);
     let mt = atlas.muscle_triangles();
     let mut id = vec![0.0; coords.len()];
     for (t, mi) in &mt {
@@ -295,24 +323,12 @@ fn atlas_pictures(dir: &Path, atlas: &Atlas) -> Result<Vec<String>> {
         }
     }
     // the hypodermis's outer surface with the muscles coloured by kind (passive: blue)
-    let l = atlas.params.layers;
-    let hypo: Vec<[usize; 3]> = {
-        let mut v = Vec::new();
-        for (e, el) in atlas.model.mesh.elements.iter().enumerate() {
-            if atlas.element_layer[e] + 1 != l {
-                continue;
-            }
-            let n = &el.nodes;
-            if el.kind.shape == Shape::Hex8 {
-                v.push([n[4], n[5], n[6]]);
-                v.push([n[4], n[6], n[7]]);
-            } else {
-                v.push([n[3], n[4], n[5]]);
-            }
-        }
-        v
-    };
-    let muscles = surface(coords, &hypo, None, Some(&|a| id[a]));
+    let muscles = surface(
+        coords,
+        &atlas.layer_outer_faces(l - 1),
+        None,
+        Some(&|a| id[a]),
+    );
     Ok(vec![
         save(dir, "atlas_front.png", &skin, View::Front)?,
         save(dir, "atlas_profile.png", &skin, View::Profile)?,
@@ -389,16 +405,44 @@ fn muscle_inputs(args: &MuscleArgs) -> Result<Vec<(String, f64, f64)>> {
     }
 }
 
+/// Small (linear) or large (NLGEOM, Newton over load increments) deformation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Deformation {
+    Small,
+    Large { increments: usize },
+}
+
+/// A muscle solve's displacements and solver record.
+pub enum MuscleSolution {
+    Linear(StaticSolution),
+    Nonlinear(NonlinearSolution),
+}
+
+impl MuscleSolution {
+    /// Displacements by global dof (3 per node), mm.
+    pub fn u(&self) -> &[f64] {
+        match self {
+            MuscleSolution::Linear(s) => &s.u,
+            MuscleSolution::Nonlinear(s) => &s.u,
+        }
+    }
+}
+
 /// The outcome of a muscle solve on an atlas.
 pub struct MuscleRun {
     pub atlas: Atlas,
-    pub solution: StaticSolution,
+    pub solution: MuscleSolution,
     pub time_generate: f64,
     pub time_solve: f64,
 }
 
-/// Builds the atlas, applies the muscles' activations and forces, solves linearly.
-pub fn solve_muscles(params: &AtlasParams, inputs: &[(String, f64, f64)]) -> Result<MuscleRun> {
+/// Builds the atlas, applies the muscles' activations and forces, solves in small or large
+/// deformation.
+pub fn solve_muscles(
+    params: &AtlasParams,
+    inputs: &[(String, f64, f64)],
+    deformation: Deformation,
+) -> Result<MuscleRun> {
     let t = Instant::now();
     let mut atlas = Atlas::generate(params)?;
     for (name, _, a) in inputs {
@@ -406,9 +450,31 @@ pub fn solve_muscles(params: &AtlasParams, inputs: &[(String, f64, f64)]) -> Res
     }
     let time_generate = t.elapsed().as_secs_f64();
     let forces: Vec<(&str, f64)> = inputs.iter().map(|(n, f, _)| (n.as_str(), *f)).collect();
-    let step = atlas.muscle_step("MUSCLES", &forces)?;
     let t = Instant::now();
-    let solution = solve_static(&atlas.model, &step, &Options::default())?;
+    let (step, solution) = match deformation {
+        Deformation::Small => {
+            let step = atlas.muscle_step("MUSCLES", &forces)?;
+            let s = solve_static(&atlas.model, &step, &Options::default())?;
+            (step, MuscleSolution::Linear(s))
+        }
+        Deformation::Large { increments } => {
+            let step = atlas.muscle_step_nlgeom("MUSCLES", &forces, increments)?;
+            let Procedure::Static(inc) = step.procedure else {
+                bail!("the muscle step is not static");
+            };
+            atlas.model = atlas.finite_strain_model()?;
+            let mut sys = System::new(&atlas.model, &step, true, &Options::default())?;
+            let s = newton::solve_static_nonlinear(
+                &mut sys,
+                &step,
+                &inc,
+                &StepStart::default(),
+                &mut |_, _| {},
+            )
+            .context("the large-deformation muscle solve failed")?;
+            (step, MuscleSolution::Nonlinear(s))
+        }
+    };
     let time_solve = t.elapsed().as_secs_f64();
     atlas.model.steps = vec![step];
     Ok(MuscleRun {
@@ -423,7 +489,20 @@ pub fn solve_muscles(params: &AtlasParams, inputs: &[(String, f64, f64)]) -> Res
 pub fn muscle(args: &MuscleArgs) -> Result<serde_json::Value> {
     let params = args.resolution.params()?;
     let inputs = muscle_inputs(args)?;
-    let run = solve_muscles(&params, &inputs)?;
+    if !(1..=1000).contains(&args.increments) {
+        bail!(
+            "--increments {}: expected 1 ..= 1000 load increments for --nonlinear",
+            args.increments
+        );
+    }
+    let deformation = if args.nonlinear {
+        Deformation::Large {
+            increments: args.increments,
+        }
+    } else {
+        Deformation::Small
+    };
+    let run = solve_muscles(&params, &inputs, deformation)?;
     write_muscle_outputs(&args.out, &params, &inputs, &run)
 }
 
@@ -436,9 +515,14 @@ fn write_muscle_outputs(
     let t = Instant::now();
     let atlas = &run.atlas;
     let model = &atlas.model;
-    let u = &run.solution.u;
+    let u = run.solution.u();
     output::ensure_dir(out)?;
-    results::write_static_vtu(&out.join("face.vtu"), model, &run.solution)?;
+    match &run.solution {
+        MuscleSolution::Linear(s) => results::write_static_vtu(&out.join("face.vtu"), model, s)?,
+        MuscleSolution::Nonlinear(s) => {
+            solve::write_nonlinear_vtu(&out.join("face.vtu"), model, u, Some(&s.reactions), None)?
+        }
+    }
     let u3 = results::nodal_vectors(u, 3);
     maxillo_io::csv::write_displacements(
         &out.join("displacements.csv"),
@@ -450,16 +534,22 @@ fn write_muscle_outputs(
         .iter()
         .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
         .collect();
-    let tris = atlas.skin_triangles();
-    let before = surface(&model.mesh.coords, &tris, None, None);
-    let after = surface(&model.mesh.coords, &tris, Some(u), Some(&|a| mag[a]));
+    let faces = atlas.layer_outer_faces(2 * atlas.params.layers - 1);
+    let before = surface(&model.mesh.coords, &faces, None, None);
+    let after = surface(&model.mesh.coords, &faces, Some(u), Some(&|a| mag[a]));
     let pictures = vec![
         save(out, "before_front.png", &before, View::Front)?,
         save(out, "after_front.png", &after, View::Front)?,
         save(out, "before_profile.png", &before, View::Profile)?,
         save(out, "after_profile.png", &after, View::Profile)?,
     ];
-    let (umax, node) = results::max_displacement(model, &run.solution);
+    let (umax, node) =
+        mag.iter()
+            .zip(&model.mesh.node_labels)
+            .fold(
+                (0.0, 0u64),
+                |best, (&m, &l)| if m > best.0 { (m, l) } else { best },
+            );
     let mut marks = serde_json::Map::new();
     for (name, &a) in &atlas.landmarks {
         marks.insert(
@@ -472,11 +562,10 @@ fn write_muscle_outputs(
             }),
         );
     }
-    let st = &run.solution.stats;
-    let tm = &st.timings;
+    let (analysis, solver) = solver_summary(&run.solution);
     let summary = json!({
         "units": "mm, N, MPa; DICOM LPS coordinates (x left, y posterior, z superior)",
-        "analysis": "linear static, small deformation; bone-attached nodes fixed",
+        "analysis": analysis,
         "force_distribution": "uniform body force along the fibres (toward the bone insertion) over the muscle volume, lumped equally on each element's nodes; magnitudes sum to the force",
         "muscles": inputs.iter().map(|(n, f, a)| json!({
             "name": n, "sets": muscles::resolve(n).unwrap_or_default(), "force_n": f, "activation": a,
@@ -487,20 +576,52 @@ fn write_muscle_outputs(
         "max_displacement": umax,
         "max_displacement_node": node,
         "landmarks": marks,
-        "solver": {
-            "method": "sparse supernodal Cholesky (faer)",
-            "ordering": st.ordering,
-            "dofs": st.equations,
-            "nonzeros": st.nonzeros,
-            "factor_nonzeros": st.factor_nonzeros,
-            "factor_gflop": st.factor_flops / 1e9,
-            "time_s": {"assemble": tm.assemble, "order": tm.order, "symbolic": tm.symbolic, "factor": tm.factor, "solve": tm.solve},
-        },
+        "solver": solver,
         "time_s": { "generate": run.time_generate, "solve": run.time_solve, "write": t.elapsed().as_secs_f64() },
         "outputs": ([vec!["face.vtu".to_string(), "displacements.csv".to_string()], pictures].concat()),
     });
     output::write_json(&out.join("summary.json"), &summary)?;
     Ok(summary)
+}
+
+/// The summary's analysis line and solver record.
+fn solver_summary(solution: &MuscleSolution) -> (&'static str, serde_json::Value) {
+    match solution {
+        MuscleSolution::Linear(st) => {
+            let tm = &st.stats.timings;
+            let st = &st.stats;
+            (
+                "linear static, small deformation; bone-attached nodes fixed",
+                json!({
+                    "method": "sparse supernodal Cholesky (faer)",
+                    "ordering": st.ordering,
+                    "dofs": st.equations,
+                    "nonzeros": st.nonzeros,
+                    "factor_nonzeros": st.factor_nonzeros,
+                    "factor_gflop": st.factor_flops / 1e9,
+                    "time_s": {"assemble": tm.assemble, "order": tm.order, "symbolic": tm.symbolic, "factor": tm.factor, "solve": tm.solve},
+                }),
+            )
+        }
+        MuscleSolution::Nonlinear(s) => {
+            let tm = &s.timings;
+            (
+                "nonlinear static, large deformation (NLGEOM, total Lagrangian); passive skin neo-Hookean, muscles transversely isotropic hyperelastic about each element's fibre, with the linear laws' small-strain moduli; forces keep their reference directions; bone-attached nodes fixed",
+                json!({
+                    "method": "Newton-Raphson with line search over load increments, sparse supernodal Cholesky (faer) per iteration",
+                    "ordering": s.ordering,
+                    "dofs": s.equations,
+                    "nonzeros": s.nonzeros,
+                    "factor_nonzeros": s.factor_nonzeros,
+                    "increments": s.increments.len(),
+                    "iterations": s.increments.iter().map(|r| r.iterations).sum::<usize>(),
+                    "cutbacks": s.increments.iter().map(|r| r.cutbacks).sum::<usize>(),
+                    "increment_log": s.increments.iter().map(solve::increment_json).collect::<Vec<_>>(),
+                    "time_s": {"assemble": tm.assemble, "order": tm.order, "symbolic": tm.symbolic, "factor": tm.factor, "solve": tm.solve},
+                }),
+            )
+        }
+    }
 }
 
 /// The demo's face stage: the atlas and the left zygomaticus major pulling with 1 N
@@ -522,7 +643,7 @@ pub fn demo(out: &Path) -> Result<serde_json::Value> {
     })?;
     let params = AtlasParams::default();
     let inputs = vec![("ZYGOMATICUS_MAJOR_L".to_string(), 1.0, 0.0)];
-    let run = solve_muscles(&params, &inputs)?;
+    let run = solve_muscles(&params, &inputs, Deformation::Small)?;
     let muscle_summary = write_muscle_outputs(&dir.join("zygomaticus"), &params, &inputs, &run)?;
     Ok(json!({ "atlas": atlas_summary, "zygomaticus_major_1n": muscle_summary }))
 }

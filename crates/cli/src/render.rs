@@ -1,5 +1,6 @@
 //! A small software renderer for surface pictures: orthographic projection, z-buffer,
-//! Lambert shading with a headlight, optional per-vertex scalar colour map, PNG output.
+//! Lambert shading with a headlight, optional per-vertex scalar colour map, optional mesh
+//! edges drawn where they are visible, PNG output.
 //!
 //! Views are named in patient terms (DICOM LPS, the face looking toward -y): [`View::Front`]
 //! looks at the face (the patient's left on the picture's right), [`View::Profile`] at the
@@ -45,6 +46,19 @@ pub fn render(
     vertices: &[[f64; 3]],
     triangles: &[[u32; 3]],
     vertex_scalars: Option<&[f64]>,
+    view: View,
+    size: (u32, u32),
+) -> RgbImage {
+    render_with_edges(vertices, triangles, vertex_scalars, &[], view, size)
+}
+
+/// As [`render`], with the line segments `edges` (vertex index pairs, e.g. the element edges
+/// of the surface) drawn in dark grey where they are not hidden by the surface.
+pub fn render_with_edges(
+    vertices: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    vertex_scalars: Option<&[f64]>,
+    edges: &[[u32; 2]],
     view: View,
     size: (u32, u32),
 ) -> RgbImage {
@@ -145,6 +159,32 @@ pub fn render(
             }
         }
     }
+    // An edge pixel is visible when it lies on (within a small depth tolerance of) the
+    // surface seen there; edges behind the surface or on back faces are hidden.
+    let (mut zlo, mut zhi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in &screen {
+        zlo = zlo.min(p[2]);
+        zhi = zhi.max(p[2]);
+    }
+    let tolerance = 0.01 * (zhi - zlo).max(span);
+    for e in edges {
+        let (a, b) = (screen[e[0] as usize], screen[e[1] as usize]);
+        let steps = ((b[0] - a[0]).abs().max((b[1] - a[1]).abs()).ceil() as usize).max(1);
+        for k in 0..=steps {
+            let t = k as f64 / steps as f64;
+            let (x, y) = (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]));
+            let z = a[2] + t * (b[2] - a[2]);
+            if x < 0.0 || y < 0.0 || x >= w as f64 || y >= h as f64 {
+                continue;
+            }
+            let (px, py) = (x as u32, y as u32);
+            let l = (py * w + px) as usize;
+            if depth[l].is_finite() && z <= depth[l] + tolerance {
+                let p = img.get_pixel_mut(px, py);
+                p.0 = p.0.map(|c| (0.35 * c as f64).round() as u8);
+            }
+        }
+    }
     img
 }
 
@@ -222,6 +262,30 @@ fn normalize(a: [f64; 3]) -> [f64; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn visible_edges_are_drawn_and_hidden_ones_are_not() {
+        // a square facing the camera (y = 0) and one behind it (y = 10), same outline
+        let v = [
+            [0.0, 0.0, 0.0],
+            [10.0, 0.0, 0.0],
+            [10.0, 0.0, 10.0],
+            [0.0, 0.0, 10.0],
+            [0.0, 10.0, 0.0],
+            [10.0, 10.0, 0.0],
+            [10.0, 10.0, 10.0],
+            [0.0, 10.0, 10.0],
+        ];
+        let tris = [[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]];
+        let dark = |img: &RgbImage| img.pixels().filter(|p| p.0[0] < 100).count();
+        let plain = render(&v, &tris, None, View::Front, (64, 64));
+        // the front square's diagonal 1-3 is visible, the back square's 5-7 is hidden
+        let front = render_with_edges(&v, &tris, None, &[[1, 3]], View::Front, (64, 64));
+        let back = render_with_edges(&v, &tris, None, &[[5, 7]], View::Front, (64, 64));
+        assert_eq!(dark(&plain), 0);
+        assert!(dark(&front) > 40, "{} edge pixels", dark(&front));
+        assert_eq!(dark(&back), 0);
+    }
 
     #[test]
     fn a_triangle_is_drawn_and_shaded() {

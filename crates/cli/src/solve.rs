@@ -250,7 +250,7 @@ struct Run<'m> {
     stopped: Option<serde_json::Value>,
 }
 
-fn increment_json(r: &IncrementRecord) -> serde_json::Value {
+pub(crate) fn increment_json(r: &IncrementRecord) -> serde_json::Value {
     json!({
         "increment": r.number,
         "time": r.time,
@@ -422,7 +422,7 @@ impl<'m> Run<'m> {
 
 /// A VTU of a finite-strain state: displacement (and reaction, velocity, acceleration when
 /// given) at the nodes; Green-Lagrange strain and Cauchy stress at element centres.
-fn write_nonlinear_vtu(
+pub(crate) fn write_nonlinear_vtu(
     path: &std::path::Path,
     model: &Model,
     u: &[f64],

@@ -59,6 +59,34 @@ fn atlas_and_muscle_outputs() {
         assert!(m.join(f).is_file(), "{f}");
     }
 
+    // large deformation: Newton over load increments, recorded in the summary
+    let nl = dir.path().join("zm_nonlinear");
+    run(&[
+        "face",
+        "muscle",
+        "--muscle",
+        "zygomaticus-major-left",
+        "--nonlinear",
+        "--increments",
+        "4",
+        "--out",
+        nl.to_str().unwrap(),
+    ]);
+    let n: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(nl.join("summary.json")).unwrap()).unwrap();
+    assert!(n["analysis"].as_str().unwrap().contains("NLGEOM"));
+    assert_eq!(n["solver"]["increments"].as_u64(), Some(4));
+    assert!(n["solver"]["iterations"].as_u64().unwrap() >= 4);
+    assert_eq!(n["solver"]["increment_log"].as_array().unwrap().len(), 4);
+    let ch = |v: &serde_json::Value| v["landmarks"]["Ch_L"]["magnitude"].as_f64().unwrap();
+    assert!(
+        (ch(&n) - ch(&s)).abs() < 0.05 * ch(&s),
+        "{} vs {}",
+        ch(&n),
+        ch(&s)
+    );
+    assert!(nl.join("face.vtu").is_file() && nl.join("after_front.png").is_file());
+
     let smile = dir.path().join("smile.toml");
     std::fs::write(
         &smile,

@@ -78,6 +78,28 @@ fn negative_force_and_activation_out_of_range() {
 }
 
 #[test]
+fn increments_out_of_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = out.to_str().unwrap();
+    expect_failure(
+        &[
+            "face",
+            "muscle",
+            "--muscle",
+            "zygomaticus-major-left",
+            "--nonlinear",
+            "--increments",
+            "0",
+            "--out",
+            o,
+        ],
+        &out,
+        &["--increments 0", "1 ..= 1000"],
+    );
+}
+
+#[test]
 fn a_bad_activations_file_is_named() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");

@@ -225,7 +225,8 @@ pub struct Head {
     nose: Vec<Capsule>,
     nose_tip: Ellipsoid,
     alae: [Ellipsoid; 2],
-    mouth: Ellipsoid,
+    /// The oral fissure: a slit along the lip line, cut into the lips.
+    mouth: ArchBand,
     neck: Capsule,
     airway: Capsule,
     controls: Vec<DepthControl>,
@@ -277,6 +278,16 @@ impl Placer {
         }
     }
 }
+
+/// The lips' surface on the lip line from the midline to the left mouth corner's end of the
+/// oral fissure (x, y), average head, mm.
+const MOUTH_HALF: [[f64; 2]; 5] = [
+    [0.0, -100.0],
+    [8.0, -98.2],
+    [14.0, -96.0],
+    [19.0, -92.4],
+    [21.0, -90.7],
+];
 
 fn mirror(path: &[[f64; 2]]) -> Vec<[f64; 2]> {
     let mut out: Vec<[f64; 2]> = path.iter().rev().map(|q| [-q[0], q[1]]).collect();
@@ -395,7 +406,10 @@ impl Head {
             ],
             nose_tip: pl.ell([0.0, -112.0, -31.0], [9.0, 8.0, 7.0]),
             alae: [1.0, -1.0].map(|sx| pl.ell([13.0 * sx, -99.0, -34.0], [7.0, 8.0, 6.0])),
-            mouth: pl.ell([0.0, -104.0, -66.0], [24.0, 10.0, 1.6]),
+            // Along the lips' surface on the lip line, 5 mm either side of it, to the mouth
+            // corners at the canine-premolar level: an intercommissural width of about
+            // 50 mm, the adult mean (Farkas: 54 mm in men, 50 mm in women).
+            mouth: pl.band(&mirror(&MOUTH_HALF), -66.0, 1.6, 5.0),
             neck: pl.cap([0.0, 22.0, -55.0], [0.0, 30.0, -150.0], 46.0, 46.0),
             airway: pl.cap([0.0, 22.0, -52.0], [0.0, 24.0, -140.0], 7.0, 7.0),
             controls: Vec::new(),
@@ -519,7 +533,13 @@ impl Head {
         }
         d = smin(d, nose, 4.0);
         d = smin(d, self.neck.sdf(p), 20.0);
-        smax(d, -self.mouth.sdf(p), 1.0)
+        smax(d, -self.mouth_sdf(p), 1.0)
+    }
+
+    /// Signed distance (mm) to the oral fissure's slit.
+    fn mouth_sdf(&self, p: P3) -> f64 {
+        self.mouth
+            .sdf_with(p, self.mouth.half_width, self.mouth.half_height)
     }
 
     /// Moves a bone segment rigidly by `t` mm (osteotomy). The skin is not changed.
@@ -712,7 +732,7 @@ impl Head {
                 .unwrap_or([0.0; 3])
         };
         let zs = self.stomion_z;
-        let gap = self.mouth.radii[2];
+        let gap = self.mouth.half_height;
         let front_skin = |x: f64, z: f64| self.skin_hit([x, -300.0, z], [0.0, 1.0, 0.0]);
         let sto = {
             let (u, l) = (
@@ -728,7 +748,7 @@ impl Head {
             while x < 60.0 {
                 x += 0.25;
                 let p = front_skin(sx * x, zs);
-                if self.mouth.sdf(p).abs() > 0.6 {
+                if self.mouth_sdf(p).abs() > 0.6 {
                     break;
                 }
                 last = p;

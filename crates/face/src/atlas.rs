@@ -31,21 +31,30 @@
 //!
 //! Units: mm, N, MPa. Materials: passive skin (both layers) linear isotropic E = 15 kPa,
 //! nu = 0.49; muscles Payan et al.'s [`LinearMuscle`] (6.2 kPa at rest, 110 kPa along the
-//! fibre at full activation) with per-element fibre axes.
+//! fibre at full activation) with per-element fibre axes. For large deformation
+//! ([`Atlas::finite_strain_model`], [`Atlas::muscle_step_nlgeom`]) passive skin is
+//! neo-Hookean and each muscle element the hyperelastic [`TransverselyIsotropicMuscle`]
+//! about its fibre, both with the same small-strain moduli, so the two analyses agree at
+//! small strain.
 
 pub mod geometry;
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 use maxillo_fem::element::{Analysis, ElementType, Shape, Technique};
-use maxillo_fem::material::muscle::LinearMuscle;
+use maxillo_fem::material::hyperelastic::{HyperelasticLaw, NeoHooke};
+use maxillo_fem::material::muscle::{LinearMuscle, MuscleParameters, TransverselyIsotropicMuscle};
 use maxillo_fem::material::{Material, Orientation};
 use maxillo_fem::mesh::{Element, Mesh};
-use maxillo_fem::model::{ElementSection, Model, NodalLoad, Prescribed, Step};
+use maxillo_fem::model::{
+    ElementSection, Incrementation, Model, NodalLoad, Prescribed, Procedure, Step,
+};
 use serde::Serialize;
 
 use crate::anatomy::{BoneSegment, Head, HeadParams, ParamError, P3};
-use crate::muscles::{self, closest_segment, tangent_to_start, MuscleInfo, MuscleKind, Side};
+use crate::muscles::{
+    self, beyond_start, closest_segment, tangent_to_start, MuscleInfo, MuscleKind, Side,
+};
 use geometry::{Fan, Ray, Support};
 
 /// Passive skin Young's modulus, MPa (15 kPa).
@@ -591,6 +600,9 @@ impl Atlas {
                     if q < best_fallback[mi].0 {
                         best_fallback[mi] = (q, e, pi, seg);
                     }
+                    if seg == 0 && beyond_start(path, c) {
+                        continue;
+                    }
                     if q <= 1.0 && best.is_none_or(|b| q < b.0) {
                         best = Some((q, mi, pi, seg));
                     }
@@ -751,6 +763,57 @@ impl Atlas {
         Ok(())
     }
 
+    /// The model with finite-strain laws, for large deformation: passive skin (dermis,
+    /// hypodermis) neo-Hookean with the linear law's `E` and `nu` (`C10 = mu / 2`,
+    /// `D1 = 2 / kappa`), and every muscle element its own material, the hyperelastic
+    /// [`TransverselyIsotropicMuscle`] ([`MuscleParameters::face`]: a neo-Hookean matrix
+    /// of 6.2 kPa, nu = 0.49, stiffened along the element's fibre by the muscle's
+    /// activation to 110 kPa at full activation). Linearised at rest these are the linear
+    /// laws (exactly at activation 0 and 1, within 8 % in between); the `*ELASTIC`
+    /// constants are kept. Mesh, sets and steps are the atlas's.
+    ///
+    /// # Errors
+    /// [`AtlasError::MuscleInput`] for a muscle activation out of range (not reachable
+    /// through [`Atlas::set_activation`]).
+    pub fn finite_strain_model(&self) -> Result<Model, AtlasError> {
+        let mut model = self.model.clone();
+        for name in ["DERMIS", "HYPODERMIS"] {
+            let Some(mat) = model.materials.iter_mut().find(|m| m.name == name) else {
+                continue;
+            };
+            let law = NeoHooke::from_young_poisson(name, SKIN_YOUNG, SKIN_POISSON)
+                .map_err(|e| geometry_error(e.to_string()))?;
+            mat.hyperelastic = Some(HyperelasticLaw::NeoHooke(law));
+        }
+        for info in &self.muscles {
+            let bad = |_| AtlasError::MuscleInput {
+                muscle: info.name.clone(),
+                what: "activation",
+                value: info.activation,
+                expected: "0 <= activation <= 1",
+            };
+            for &e in &info.elements {
+                let Some(fibre) = self.fibres[e] else {
+                    continue;
+                };
+                let name = format!("MUSCLE_{}_{}", info.name, model.mesh.elements[e].label);
+                let law = TransverselyIsotropicMuscle::new(
+                    &name,
+                    MuscleParameters::face(),
+                    fibre,
+                    info.activation,
+                )
+                .map_err(bad)?;
+                let mut mat = self.model.materials[info.material].clone();
+                mat.name = name;
+                mat.hyperelastic = Some(HyperelasticLaw::Muscle(law));
+                model.sections[e].material = model.materials.len();
+                model.materials.push(mat);
+            }
+        }
+        Ok(model)
+    }
+
     /// Every node attached to bone: `SKULL_FIXED`, `MAXILLA` and `MANDIBLE`.
     pub fn bone_nodes(&self) -> Vec<usize> {
         let mut v: Vec<usize> = ["SKULL_FIXED", "MAXILLA", "MANDIBLE"]
@@ -842,6 +905,38 @@ impl Atlas {
         Ok(step)
     }
 
+    /// A large-deformation static step (`*STEP, NLGEOM`) for [`Atlas::finite_strain_model`]:
+    /// as [`Atlas::muscle_step`], the forces applied in `increments` equal increments
+    /// (automatically cut back when one does not converge). The forces keep their
+    /// reference directions (dead loads).
+    ///
+    /// # Errors
+    /// As [`Atlas::muscle_loads`]; [`AtlasError::Param`] for `increments` outside
+    /// 1 ..= 1000.
+    pub fn muscle_step_nlgeom(
+        &self,
+        name: &str,
+        forces: &[(&str, f64)],
+        increments: usize,
+    ) -> Result<Step, AtlasError> {
+        if !(1..=1000).contains(&increments) {
+            return Err(AtlasError::Param {
+                name: "increments",
+                value: increments as f64,
+                expected: "1 ..= 1000",
+            });
+        }
+        let mut step = self.muscle_step(name, forces)?;
+        let size = 1.0 / increments as f64;
+        step.nlgeom = true;
+        step.procedure = Procedure::Static(Incrementation {
+            initial: size,
+            maximum: size,
+            ..Incrementation::default()
+        });
+        Ok(step)
+    }
+
     /// The skin surface as triangles (node indices), oriented outward.
     pub fn skin_triangles(&self) -> Vec<[usize; 3]> {
         let kk = 2 * self.params.layers;
@@ -862,23 +957,33 @@ impl Atlas {
         out
     }
 
+    /// The faces toward the skin (quadrilaterals and triangles, node indices, oriented
+    /// outward) of the elements in through-thickness layer `layer` (`0` on the bone,
+    /// `2 layers - 1` at the skin): the element faces of that layer's outer surface.
+    pub fn layer_outer_faces(&self, layer: usize) -> Vec<Vec<usize>> {
+        self.outer_polygons(|e| self.layer_of(e) == layer)
+    }
+
     fn layer_of(&self, e: usize) -> usize {
         self.element_layer[e]
     }
 
-    fn outer_faces(&self, pick: impl Fn(usize) -> bool) -> Vec<[usize; 3]> {
+    fn outer_polygons(&self, pick: impl Fn(usize) -> bool) -> Vec<Vec<usize>> {
         let mut out = Vec::new();
         for (e, el) in self.model.mesh.elements.iter().enumerate() {
-            if !pick(e) {
-                continue;
+            if pick(e) {
+                let half = el.nodes.len() / 2;
+                out.push(el.nodes[half..].to_vec());
             }
-            let v = &el.nodes;
-            match el.kind.shape {
-                Shape::Hex8 => {
-                    out.push([v[4], v[5], v[6]]);
-                    out.push([v[4], v[6], v[7]]);
-                }
-                _ => out.push([v[3], v[4], v[5]]),
+        }
+        out
+    }
+
+    fn outer_faces(&self, pick: impl Fn(usize) -> bool) -> Vec<[usize; 3]> {
+        let mut out = Vec::new();
+        for f in self.outer_polygons(pick) {
+            for k in 1..f.len() - 1 {
+                out.push([f[0], f[k], f[k + 1]]);
             }
         }
         out

@@ -3,7 +3,8 @@
 //!
 //! Each muscle is a set of inner-layer (hypodermis) elements around a fibre path: a polyline
 //! on the mid-surface of the hypodermis that starts at the muscle's bone insertion and runs
-//! to its insertion in the lips. An element's fibre direction is the unit tangent of the
+//! to its insertion in the lips. The muscle ends at its bone insertion: elements beyond the
+//! path's start are not part of it. An element's fibre direction is the unit tangent of the
 //! closest path segment, pointing back toward the bone insertion. Five muscles are
 //! bilateral (`_L`, `_R` sets); the orbicularis oris is a single ring around the mouth,
 //! described by four half-arcs (upper and lower lip, each side) that start at the midline,
@@ -235,6 +236,18 @@ pub(crate) fn closest_segment(path: &[[f64; 3]], p: [f64; 3]) -> (f64, usize) {
         }
     }
     best
+}
+
+/// Whether `p` lies beyond the start of `path` (its projection on the first segment falls
+/// before the segment's start).
+pub(crate) fn beyond_start(path: &[[f64; 3]], p: [f64; 3]) -> bool {
+    let (a, b) = match path {
+        [a, b, ..] => (*a, *b),
+        _ => return false,
+    };
+    let ab = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let ap = [p[0] - a[0], p[1] - a[1], p[2] - a[2]];
+    ap[0] * ab[0] + ap[1] * ab[1] + ap[2] * ab[2] < 0.0
 }
 
 /// Unit tangent of segment `s` of `path`, pointing toward the path's start.

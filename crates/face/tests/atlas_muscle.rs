@@ -53,10 +53,8 @@ fn zygomaticus_major_pulls_the_mouth_corner_toward_the_zygoma() {
         "the corner moves laterally (to the left, +x)"
     );
     assert!(angle < 30.0, "angle {angle} deg");
-    // The lips' inner surface is free over the teeth and the mouth of the generic head is
-    // 30 mm wide, so the lip band carries part of the pull across: the right corner moves
-    // about a fifth as much as the left one (0.107 of 0.504 mm at the default resolution).
-    assert!(norm(right) < 0.25 * norm(left));
+    // The far corner, 50 mm away across the lips, barely moves.
+    assert!(norm(right) < 0.1 * norm(left));
 }
 
 #[test]
