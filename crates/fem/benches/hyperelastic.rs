@@ -157,15 +157,17 @@ fn main() {
     // Every Newton iteration factors once (System::factor), on the solver that
     // System::new analysed: one ordering and one symbolic factorization for the run.
     println!(
-        "ordering and symbolic factorization: once ({:.2} s), reused by the {iterations} \
-         numeric factorizations ({:.2} s each)",
+        "ordering and symbolic factorization: once ({:.2} s), reused by every numeric \
+         factorization ({iterations} in converged iterations plus those of cut-back attempts, \
+         {:.2} s in all)",
         tm.order + tm.symbolic,
-        tm.factor / iterations as f64
+        tm.factor
     );
+    // Per converged iteration: the work of cut-back attempts and line searches included.
     let per_iteration = (total - tm.order - tm.symbolic) / iterations as f64;
     println!(
         "time per Newton iteration {per_iteration:.2} s (assemble {:.2}, factor {:.2}, solve \
-         {:.3}; line searches and checks included) = {:.2} x one linear solve ({per_linear:.2} s: \
+         {:.3}; cut-back attempts and line searches included) = {:.2} x one linear solve ({per_linear:.2} s: \
          assemble {:.2} + factor {:.2} + solve {:.3}); target within 3x",
         tm.assemble / iterations as f64,
         tm.factor / iterations as f64,
