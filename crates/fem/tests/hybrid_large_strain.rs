@@ -184,7 +184,8 @@ fn homogeneous_uniaxial_stretch_and_compression_match_the_closed_form() {
             println!("        displacement error {u_err:.2e}, force error {f_err:.2e}");
             // The homogeneous state lies in every element's space (the constant or linear
             // pressure holds the exact constant pressure), so what is left is the Newton
-            // stopping test (1e-9 relative) amplified by K / mu at most.
+            // stopping test: residual 1e-7 of the mean force, correction 1e-6 of the
+            // increment, and the last iteration of a quadratic convergence is far below.
             assert!(
                 u_err < 1e-7,
                 "{name} lambda {lambda}: displacement {u_err:.3e}"
