@@ -257,6 +257,7 @@ pub(crate) fn increment_json(r: &IncrementRecord) -> serde_json::Value {
         "size": r.size,
         "iterations": r.iterations,
         "cutbacks": r.cutbacks,
+        "indefinite_tangents": r.indefinite,
         "residual_norms": r.residuals,
         "correction_norms": r.corrections,
     })

@@ -87,6 +87,8 @@ pub struct IncrementRecord {
     pub iterations: usize,
     /// Failed attempts cut back before this increment converged.
     pub cutbacks: usize,
+    /// Iterations whose tangent was indefinite (factored as L D L^T instead of Cholesky).
+    pub indefinite: usize,
     /// `max |r| / q` after each iteration.
     pub residuals: Vec<f64>,
     /// `max |du| / max |Delta u|` of each iteration.
@@ -140,7 +142,7 @@ impl Failure {
             Failure::Diverged => "the Newton iterations diverged".into(),
             Failure::TooManyIterations(n) => format!("no convergence in {n} iterations"),
             Failure::NotPositiveDefinite => {
-                "the tangent stiffness is not positive definite (instability)".into()
+                "the tangent stiffness is singular (a mechanism or an instability)".into()
             }
             Failure::Fatal(e) => e.to_string(),
         }
@@ -385,15 +387,23 @@ impl<'m> System<'m> {
         Ok(values)
     }
 
-    /// Factors `values` (the free-free matrix in this system's pattern).
-    pub(crate) fn factor(&mut self, values: Option<&[f64]>) -> Result<(), Failure> {
+    /// Factors `values` (the free-free matrix in this system's pattern) by Cholesky, or as
+    /// L D L^T when it is not positive definite (a tangent that lost definiteness at an
+    /// iterate, as nearly incompressible materials do far from equilibrium); returns true
+    /// in that case. A singular matrix is a failure.
+    pub(crate) fn factor(&mut self, values: Option<&[f64]>) -> Result<bool, Failure> {
         let t = Instant::now();
-        let r = match values {
-            Some(v) => self.solver.factor(v),
-            None => self.solver.factor(&self.values),
+        let v = values.unwrap_or(&self.values);
+        let r = match self.solver.factor(v) {
+            Ok(()) => Ok(false),
+            Err(_) => self
+                .solver
+                .factor_indefinite(v)
+                .map(|()| true)
+                .map_err(|_| Failure::NotPositiveDefinite),
         };
         self.timings.factor += t.elapsed().as_secs_f64();
-        r.map_err(|_| Failure::NotPositiveDefinite)
+        r
     }
 
     pub(crate) fn solve(&mut self, rhs: &mut [f64]) {
@@ -475,6 +485,7 @@ pub(crate) fn newton(
         size: 0.0,
         iterations: 0,
         cutbacks: 0,
+        indefinite: 0,
         residuals: Vec::new(),
         corrections: Vec::new(),
     };
@@ -490,7 +501,9 @@ pub(crate) fn newton(
         if record.iterations >= controls.max_iterations {
             return Err(Failure::TooManyIterations(record.iterations));
         }
-        sys.factor(None)?;
+        if sys.factor(None)? {
+            record.indefinite += 1;
+        }
         let mut du = r.clone();
         sys.solve(&mut du);
         record.iterations += 1;

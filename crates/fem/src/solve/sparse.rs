@@ -3,10 +3,11 @@
 //! whenever only the values change (Newton iterations, time steps, load cases).
 
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::ldlt::factor::{LdltError, LdltRegularization};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LdltRef, LltRef, SymbolicCholesky,
     SymbolicCholeskyRaw, SymmetricOrdering,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
@@ -20,6 +21,10 @@ pub enum SparseError {
     /// numbering) was not positive.
     #[error("the matrix is not positive definite (pivot of equation {equation})")]
     NotPositiveDefinite { equation: usize },
+    /// The indefinite (LDL^T) factorization met a zero pivot at equation `equation`
+    /// (original numbering): the matrix is singular.
+    #[error("the matrix is singular (zero pivot of equation {equation})")]
+    Singular { equation: usize },
     #[error("symbolic factorization failed: {0}")]
     Symbolic(String),
 }
@@ -90,6 +95,8 @@ enum Factored {
     None,
     Double,
     Single,
+    /// LDL^T in double precision (a symmetric indefinite matrix).
+    Indefinite,
 }
 
 /// How a solve went.
@@ -268,6 +275,61 @@ impl CholeskySolver {
         Ok(Precision::Double)
     }
 
+    /// Factors a symmetric matrix that may be indefinite, as L D L^T in double precision
+    /// without pivoting (the fill-reducing ordering and symbolic analysis are the ones of
+    /// the Cholesky factorization). For a tangent stiffness that lost definiteness at a
+    /// Newton iterate.
+    ///
+    /// # Errors
+    /// [`SparseError::Singular`] at a zero pivot.
+    pub fn factor_indefinite(&mut self, values: &[f64]) -> Result<(), SparseError> {
+        self.factored = Factored::None;
+        if self.l_values.len() != self.symbolic.len_val() {
+            self.l_values = vec![0.0; self.symbolic.len_val()];
+        }
+        let n = self.pattern.n;
+        let sym = SymbolicSparseColMatRef::new_checked(
+            n,
+            n,
+            &self.pattern.col_ptr,
+            None,
+            &self.pattern.row_idx,
+        );
+        let a = SparseColMatRef::new(sym, values);
+        let req = self
+            .symbolic
+            .factorize_numeric_ldlt_scratch::<f64>(self.par, Default::default());
+        let mut mem = MemBuffer::new(req);
+        let stack = MemStack::new(&mut mem);
+        let mut l = std::mem::take(&mut self.l_values);
+        let result = self
+            .symbolic
+            .factorize_numeric_ldlt(
+                &mut l,
+                a,
+                Side::Upper,
+                LdltRegularization::default(),
+                self.par,
+                stack,
+                Default::default(),
+            )
+            .map(|_| ());
+        self.l_values = l;
+        match result {
+            Ok(()) => {
+                self.factored = Factored::Indefinite;
+                Ok(())
+            }
+            Err(LdltError::ZeroPivot { index }) => {
+                let equation = match self.symbolic.perm() {
+                    Some(p) => p.arrays().0.get(index).copied().unwrap_or(index),
+                    None => index,
+                };
+                Err(SparseError::Singular { equation })
+            }
+        }
+    }
+
     fn numeric<T: faer::traits::RealField + Copy>(
         &self,
         l: &mut [T],
@@ -338,6 +400,10 @@ impl CholeskySolver {
             self.triangular_solve(&self.l_values, rhs);
             return Ok(SolveInfo::default());
         }
+        if self.factored == Factored::Indefinite {
+            self.indefinite_solve(rhs);
+            return Ok(SolveInfo::default());
+        }
         let b = rhs.to_vec();
         let bnorm = norm(&b).max(f64::MIN_POSITIVE);
         let mut x = vec![0.0; b.len()];
@@ -379,21 +445,93 @@ impl CholeskySolver {
         Ok(SolveInfo::default())
     }
 
-    /// Solves A x = b in place with the last double-precision factorization.
+    /// Solves A x = b in place with the last double-precision factorization (Cholesky or
+    /// L D L^T).
     ///
     /// # Panics
     /// If no double-precision factorization succeeded yet (use [`Self::solve_refined`] after
     /// a mixed-precision one), or `rhs` has the wrong length.
     pub fn solve_in_place(&self, rhs: &mut [f64]) {
         assert!(
-            self.factored == Factored::Double,
+            matches!(self.factored, Factored::Double | Factored::Indefinite),
             "solve before a successful double-precision factorization"
         );
         assert_eq!(rhs.len(), self.pattern.n);
-        self.triangular_solve(&self.l_values, rhs);
+        if self.factored == Factored::Indefinite {
+            self.indefinite_solve(rhs);
+        } else {
+            self.triangular_solve(&self.l_values, rhs);
+        }
+    }
+
+    /// True when the last factorization was L D L^T (an indefinite matrix).
+    pub fn is_indefinite(&self) -> bool {
+        self.factored == Factored::Indefinite
+    }
+
+    fn indefinite_solve(&self, rhs: &mut [f64]) {
+        let n = self.pattern.n;
+        let ldlt = LdltRef::new(&self.symbolic, &self.l_values);
+        let req = self.symbolic.solve_in_place_scratch::<f64>(1, self.par);
+        let mut mem = MemBuffer::new(req);
+        let stack = MemStack::new(&mut mem);
+        let rhs_mat = MatMut::from_column_major_slice_mut(rhs, n, 1);
+        ldlt.solve_in_place_with_conj(Conj::No, rhs_mat, self.par, stack);
     }
 }
 
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Upper triangle of [[4, 1, 0, 2], [1, -3, 1, 0], [0, 1, 2, 1], [2, 0, 1, 5]] (one
+    /// negative eigenvalue) and of a singular matrix.
+    fn pattern() -> SymmetricPattern {
+        SymmetricPattern {
+            n: 4,
+            col_ptr: vec![0, 1, 3, 5, 8],
+            row_idx: vec![0, 0, 1, 1, 2, 0, 2, 3],
+        }
+    }
+
+    #[test]
+    fn indefinite_matrix_is_solved_by_ldlt() {
+        let values = vec![4.0, 1.0, -3.0, 1.0, 2.0, 2.0, 1.0, 5.0];
+        let mut solver = CholeskySolver::analyse(pattern(), &Ordering::Amd, 1).unwrap();
+        assert!(matches!(
+            solver.factor(&values),
+            Err(SparseError::NotPositiveDefinite { .. })
+        ));
+        solver.factor_indefinite(&values).unwrap();
+        assert!(solver.is_indefinite());
+        let x = [1.0, -2.0, 0.5, 3.0];
+        let mut b = solver.pattern().mul(&values, &x);
+        solver.solve_in_place(&mut b);
+        for (a, e) in b.iter().zip(&x) {
+            assert!((a - e).abs() < 1e-13, "{b:?}");
+        }
+        // A positive definite matrix afterwards goes back to Cholesky.
+        let spd = vec![4.0, 1.0, 3.0, 1.0, 2.0, 2.0, 1.0, 5.0];
+        solver.factor(&spd).unwrap();
+        assert!(!solver.is_indefinite());
+    }
+
+    #[test]
+    fn singular_matrix_is_an_error() {
+        // Rows 0 and 1 equal: [[1, 1], [1, 1]] in the leading block.
+        let p = SymmetricPattern {
+            n: 2,
+            col_ptr: vec![0, 1, 3],
+            row_idx: vec![0, 0, 1],
+        };
+        let mut solver = CholeskySolver::analyse(p, &Ordering::Amd, 1).unwrap();
+        assert!(matches!(
+            solver.factor_indefinite(&[1.0, 1.0, 1.0]),
+            Err(SparseError::Singular { .. })
+        ));
+    }
 }
