@@ -82,6 +82,16 @@ impl DofMap {
         self.equations.len()
     }
 
+    /// Renumbers the equations: equation `eq` becomes `new_index[eq]` (a permutation).
+    pub fn renumber(&mut self, new_index: &[usize]) {
+        let mut equations = vec![0; self.equations.len()];
+        for (eq, &g) in self.equations.iter().enumerate() {
+            equations[new_index[eq]] = g;
+            self.dofs[g] = Dof::Free(new_index[eq]);
+        }
+        self.equations = equations;
+    }
+
     /// Global dofs of an element's nodes, node by node.
     pub fn element_dofs(&self, nodes: &[usize]) -> Vec<usize> {
         let mut v = Vec::with_capacity(nodes.len() * self.dpn);
@@ -131,7 +141,7 @@ pub fn node_graph(mesh: &Mesh) -> Graph {
     Graph { xadj, adjncy }
 }
 
-/// The upper-triangular pattern of the free-free block.
+/// The pattern of the free-free block (lower triangle by columns, see [`SymmetricPattern`]).
 pub fn pattern(graph: &Graph, dofs: &DofMap) -> SymmetricPattern {
     let n = dofs.num_equations();
     let dpn = dofs.dpn;
@@ -145,7 +155,7 @@ pub fn pattern(graph: &Graph, dofs: &DofMap) -> SymmetricPattern {
         let push_node = |m: usize, rows: &mut Vec<usize>| {
             for d in 0..dpn {
                 if let Dof::Free(i) = dofs.dofs[m * dpn + d] {
-                    if i <= j {
+                    if i >= j {
                         rows.push(i);
                     }
                 }

@@ -8,6 +8,7 @@ pub mod assembly;
 pub mod element;
 pub mod generate;
 pub mod material;
+pub mod memory;
 pub mod mesh;
 pub mod model;
 pub mod quadrature;

@@ -182,8 +182,8 @@ fn errors(name: &str, n: usize, poisson: f64, field: &Field) -> (f64, f64) {
             }
         }
     }
-    let dofs = DofMap::new(&model.mesh, dim, &prescribed);
-    let (mut solver, _, _, _) = analyse(&model, &dofs, &Options::default()).unwrap();
+    let mut dofs = DofMap::new(&model.mesh, dim, &prescribed);
+    let (mut solver, _, _, _) = analyse(&model, &mut dofs, &Options::default()).unwrap();
     let pattern = solver.pattern().clone();
     let mut values = vec![0.0; pattern.nnz()];
     let mut rhs = vec![0.0; dofs.num_equations()];

@@ -73,7 +73,7 @@ pub struct Timings {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Stats {
     pub equations: usize,
-    /// Stored entries of the upper triangle of K.
+    /// Stored entries of one triangle of K.
     pub nonzeros: usize,
     pub factor_nonzeros: usize,
     pub factor_flops: f64,
@@ -240,14 +240,16 @@ pub fn prescribed_of(model: &Model, step: &Step) -> Vec<(usize, usize, f64)> {
 ///
 /// # Errors
 /// [`SolveError::Sparse`] if the symbolic analysis fails.
+///
+/// With nested dissection the equations of `dofs` are renumbered in the elimination order,
+/// so the matrix is assembled already permuted and factored in place.
 pub fn analyse(
     model: &Model,
-    dofs: &DofMap,
+    dofs: &mut DofMap,
     options: &Options,
 ) -> Result<(CholeskySolver, String, f64, f64), SolveError> {
     let t = Instant::now();
     let graph = assembly::node_graph(&model.mesh);
-    let pattern = assembly::pattern(&graph, dofs);
     let nd = match options.ordering {
         OrderingChoice::NestedDissection => true,
         OrderingChoice::Amd => false,
@@ -255,17 +257,20 @@ pub fn analyse(
     };
     let (ordering, name) = if nd {
         let node_order = ordering::nested_dissection(&graph);
-        (
-            Ordering::Custom(assembly::expand_node_ordering(&node_order, dofs)),
-            "nested dissection (METIS)".to_string(),
-        )
+        dofs.renumber(&assembly::expand_node_ordering(&node_order, dofs));
+        (Ordering::Identity, "nested dissection (METIS)".to_string())
     } else {
         (Ordering::Amd, "approximate minimum degree".to_string())
     };
+    let pattern = assembly::pattern(&graph, dofs);
+    drop(graph);
     let t_order = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let solver =
         CholeskySolver::analyse(pattern, &ordering, options.threads).map_err(SolveError::Sparse)?;
+    // The graph, the ordering's and the analysis' work arrays are gone: give their memory
+    // back before the factor takes its share.
+    crate::memory::release_free_memory();
     Ok((solver, name, t_order, t.elapsed().as_secs_f64()))
 }
 
@@ -301,7 +306,7 @@ pub fn solve_static(
     let dpn = model.dofs_per_node();
     check_elements(model)?;
     let prescribed = prescribed_of(model, step);
-    let dofs = DofMap::new(&model.mesh, dpn, &prescribed);
+    let mut dofs = DofMap::new(&model.mesh, dpn, &prescribed);
     let fixed: Vec<usize> = dofs.fixed.iter().map(|&(g, _)| g).collect();
     if let Some(free) = rigid::free_rigid_motion(&model.mesh, dpn, &fixed) {
         return Err(SolveError::RigidBody {
@@ -311,7 +316,7 @@ pub fn solve_static(
         });
     }
     let f_ext = external_forces(model, step)?;
-    let (mut solver, ordering_name, t_order, t_symbolic) = analyse(model, &dofs, options)?;
+    let (mut solver, ordering_name, t_order, t_symbolic) = analyse(model, &mut dofs, options)?;
 
     let t = Instant::now();
     let n = dofs.num_equations();
@@ -337,16 +342,21 @@ pub fn solve_static(
         PrecisionChoice::Auto if n >= MIXED_PRECISION_EQUATIONS => Precision::Mixed,
         PrecisionChoice::Auto => Precision::Double,
     };
-    let t = Instant::now();
-    solver
-        .factor_owned(values, precision)
-        .map_err(|e| singular_error(model, &dofs, e))?;
-    let t_factor = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let info = solver
-        .solve_refined(&mut rhs)
-        .map_err(|e| singular_error(model, &dofs, e))?;
-    let t_solve = t.elapsed().as_secs_f64();
+    let (info, t_factor, t_solve) = if precision == Precision::Mixed {
+        factor_and_refine(model, &dofs, &mut solver, values, &mut rhs)?
+    } else {
+        let t = Instant::now();
+        solver
+            .factor_owned(values, precision)
+            .map_err(|e| singular_error(model, &dofs, e))?;
+        let t_factor = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let info = solver
+            .solve_refined(&mut rhs)
+            .map_err(|e| singular_error(model, &dofs, e))?;
+        (info, t_factor, t.elapsed().as_secs_f64())
+    };
+    solver.release();
 
     let t = Instant::now();
     let u = dofs.expand(&rhs);
@@ -379,6 +389,123 @@ pub fn solve_static(
             },
         },
     })
+}
+
+/// Mixed precision without a double-precision copy of the matrix: the assembled values are
+/// rounded to single precision and factored, then the solution is refined against
+/// residuals b - K x computed element by element in double precision, to a relative
+/// residual of 1e-14 (or as far as double precision allows). A matrix too ill-conditioned
+/// for single precision is reassembled and factored in double precision. Returns the solve
+/// report and the factor and solve times.
+fn factor_and_refine(
+    model: &Model,
+    dofs: &DofMap,
+    solver: &mut CholeskySolver,
+    values: Vec<f64>,
+    rhs: &mut [f64],
+) -> Result<(super::sparse::SolveInfo, f64, f64), SolveError> {
+    let t = Instant::now();
+    let single: Vec<f32> = values.iter().map(|&v| v as f32).collect();
+    drop(values);
+    crate::memory::release_free_memory();
+    let factored = solver.factor_single(&single).is_ok();
+    drop(single);
+    let t_factor = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    if factored {
+        let b = rhs.to_vec();
+        let bnorm = b
+            .iter()
+            .map(|v| v * v)
+            .sum::<f64>()
+            .sqrt()
+            .max(f64::MIN_POSITIVE);
+        let mut x = vec![0.0; b.len()];
+        let mut r = b.clone();
+        let mut best = f64::INFINITY;
+        let mut stalls = 0;
+        for sweep in 1..=40 {
+            solver.solve_single(&mut r);
+            for (xi, di) in x.iter_mut().zip(&r) {
+                *xi += di;
+            }
+            let kx = free_stiffness_product(model, dofs, &x)?;
+            for i in 0..r.len() {
+                r[i] = b[i] - kx[i];
+            }
+            let rel = r.iter().map(|v| v * v).sum::<f64>().sqrt() / bnorm;
+            if rel < 1e-14 || (rel > 0.5 * best && best < 1e-12) {
+                rhs.copy_from_slice(&x);
+                let info = super::sparse::SolveInfo {
+                    precision: Precision::Mixed,
+                    refinements: sweep,
+                    residual: rel.min(best),
+                };
+                return Ok((info, t_factor, t.elapsed().as_secs_f64()));
+            }
+            if rel > 0.5 * best {
+                stalls += 1;
+                if stalls >= 3 {
+                    break;
+                }
+            }
+            best = best.min(rel);
+        }
+    }
+    // Too ill-conditioned for single precision: assemble again and factor in double.
+    solver.release();
+    let mut values = vec![0.0; solver.pattern().nnz()];
+    let mut dummy = vec![0.0; rhs.len()];
+    assembly::assemble(
+        &model.mesh,
+        dofs,
+        solver.pattern(),
+        &mut values,
+        &mut dummy,
+        |e| element_stiffness(model, e).map(|k| (k, None)),
+    )?;
+    solver
+        .factor_owned(values, Precision::Double)
+        .map_err(|e| singular_error(model, dofs, e))?;
+    solver.solve_in_place(rhs);
+    let info = super::sparse::SolveInfo::default();
+    Ok((info, t_factor, t.elapsed().as_secs_f64()))
+}
+
+/// K x on the free dofs (prescribed values taken as zero), element by element.
+fn free_stiffness_product(model: &Model, dofs: &DofMap, x: &[f64]) -> Result<Vec<f64>, SolveError> {
+    let dpn = dofs.dpn;
+    let value = |g: usize| match dofs.dofs[g] {
+        Dof::Free(eq) => x[eq],
+        _ => 0.0,
+    };
+    let mut out = vec![0.0; x.len()];
+    let ne = model.mesh.elements.len();
+    let batch = 4096;
+    let mut start = 0;
+    while start < ne {
+        let end = (start + batch).min(ne);
+        let parts: Vec<Result<Vec<f64>, SolveError>> = (start..end)
+            .into_par_iter()
+            .map(|e| {
+                let k = element_stiffness(model, e)?;
+                let g = assembly_dofs(&model.mesh.elements[e].nodes, dpn);
+                let ue = nalgebra::DVector::from_iterator(g.len(), g.iter().map(|&i| value(i)));
+                Ok((&k * ue).as_slice().to_vec())
+            })
+            .collect();
+        for (offset, p) in parts.into_iter().enumerate() {
+            let fe = p?;
+            let g = assembly_dofs(&model.mesh.elements[start + offset].nodes, dpn);
+            for (k, gi) in g.into_iter().enumerate() {
+                if let Dof::Free(eq) = dofs.dofs[gi] {
+                    out[eq] += fe[k];
+                }
+            }
+        }
+        start = end;
+    }
+    Ok(out)
 }
 
 /// Reaction forces K u - f at the prescribed dofs, from the elements that touch them.

@@ -188,7 +188,7 @@ impl<'m> System<'m> {
         linear::check_elements(model)?;
         let dpn = model.dofs_per_node();
         let prescribed = linear::prescribed_of(model, step);
-        let dofs = DofMap::new(&model.mesh, dpn, &prescribed);
+        let mut dofs = DofMap::new(&model.mesh, dpn, &prescribed);
         let fixed: Vec<usize> = dofs.fixed.iter().map(|&(g, _)| g).collect();
         if let Some(free) = rigid::free_rigid_motion(&model.mesh, dpn, &fixed) {
             return Err(SolveError::RigidBody {
@@ -197,7 +197,7 @@ impl<'m> System<'m> {
                 part_nodes: free.part_nodes,
             });
         }
-        let (solver, ordering, t_order, t_symbolic) = linear::analyse(model, &dofs, options)?;
+        let (solver, ordering, t_order, t_symbolic) = linear::analyse(model, &mut dofs, options)?;
         let pattern = solver.pattern().clone();
         let values = vec![0.0; pattern.nnz()];
         Ok(System {

@@ -29,8 +29,10 @@ pub enum SparseError {
     Symbolic(String),
 }
 
-/// The upper triangle of a symmetric sparsity pattern in compressed sparse columns, with
-/// sorted row indices.
+/// One triangle of a symmetric sparsity pattern: the lower triangle in compressed sparse
+/// columns (column j holds the rows i >= j, sorted), which is also the upper triangle by
+/// rows. The lower triangle is what the supernodal factorization works on, so a pattern
+/// numbered in the elimination order is factored in place, without a permuted copy.
 #[derive(Clone, Debug, Default)]
 pub struct SymmetricPattern {
     pub n: usize,
@@ -44,14 +46,15 @@ impl SymmetricPattern {
         self.row_idx.len()
     }
 
-    /// Position of entry (row, col), row <= col, in the value array.
+    /// Position of entry (row, col), row <= col (the same as (col, row)), in the value
+    /// array.
     #[inline]
     pub fn position(&self, row: usize, col: usize) -> Option<usize> {
-        let (a, b) = (self.col_ptr[col], self.col_ptr[col + 1]);
-        self.row_idx[a..b].binary_search(&row).ok().map(|p| a + p)
+        let (a, b) = (self.col_ptr[row], self.col_ptr[row + 1]);
+        self.row_idx[a..b].binary_search(&col).ok().map(|p| a + p)
     }
 
-    /// y = A x for the symmetric matrix whose upper triangle `values` holds.
+    /// y = A x for the symmetric matrix whose triangle `values` holds.
     pub fn mul(&self, values: &[f64], x: &[f64]) -> Vec<f64> {
         let mut y = vec![0.0; self.n];
         for j in 0..self.n {
@@ -72,6 +75,9 @@ impl SymmetricPattern {
 pub enum Ordering {
     /// faer's approximate minimum degree.
     Amd,
+    /// The equations are already numbered in elimination order (no permutation, no copy
+    /// of the matrix during factorization).
+    Identity,
     /// A given permutation: `new_index[old_equation]`.
     Custom(Vec<usize>),
 }
@@ -154,14 +160,27 @@ impl CholeskySolver {
                 }
                 (fwd, new_index.clone())
             }
-            Ordering::Amd => (Vec::new(), Vec::new()),
+            Ordering::Amd | Ordering::Identity => (Vec::new(), Vec::new()),
         };
         let ord = match ordering {
             Ordering::Amd => SymmetricOrdering::Amd,
+            Ordering::Identity => SymmetricOrdering::Identity,
             Ordering::Custom(_) => SymmetricOrdering::Custom(PermRef::new_checked(&fwd, &inv, n)),
         };
+        // faer's symbolic analysis reads an unpermuted matrix as its upper triangle
+        // whatever the side, so it gets the upper triangle (the transposed structure).
+        let upper;
+        let (sym, side) = if matches!(ordering, Ordering::Identity) {
+            upper = transposed(&pattern);
+            (
+                SymbolicSparseColMatRef::new_checked(n, n, &upper.0, None, &upper.1),
+                Side::Upper,
+            )
+        } else {
+            (sym, Side::Lower)
+        };
         let symbolic =
-            factorize_symbolic_cholesky(sym, Side::Upper, ord, CholeskySymbolicParams::default())
+            factorize_symbolic_cholesky(sym, side, ord, CholeskySymbolicParams::default())
                 .map_err(|e| SparseError::Symbolic(format!("{e:?}")))?;
         let par = if threads > 1 {
             Par::rayon(threads)
@@ -275,6 +294,56 @@ impl CholeskySolver {
         Ok(Precision::Double)
     }
 
+    /// Factors single-precision values in single precision, keeping no copy of the matrix:
+    /// the caller refines with its own residuals (see [`Self::solve_single`]).
+    ///
+    /// # Errors
+    /// [`SparseError::NotPositiveDefinite`] when a pivot is not positive in single
+    /// precision.
+    pub fn factor_single(&mut self, values: &[f32]) -> Result<(), SparseError> {
+        self.factored = Factored::None;
+        self.l_values = Vec::new();
+        self.a_values = Vec::new();
+        if self.l_single.len() != self.symbolic.len_val() {
+            self.l_single = vec![0.0; self.symbolic.len_val()];
+        }
+        let mut l = std::mem::take(&mut self.l_single);
+        let result = self.numeric(&mut l, values);
+        self.l_single = l;
+        if result.is_err() {
+            self.l_single = Vec::new();
+        }
+        result?;
+        self.factored = Factored::Single;
+        Ok(())
+    }
+
+    /// One single-precision solve of A d = r with the factor of [`Self::factor_single`]
+    /// (or of a mixed factorization), in place.
+    ///
+    /// # Panics
+    /// If there is no single-precision factor, or `rhs` has the wrong length.
+    pub fn solve_single(&self, rhs: &mut [f64]) {
+        assert!(
+            self.factored == Factored::Single,
+            "single-precision solve without a single-precision factor"
+        );
+        assert_eq!(rhs.len(), self.pattern.n);
+        let mut d: Vec<f32> = rhs.iter().map(|&v| v as f32).collect();
+        self.triangular_solve(&self.l_single, &mut d);
+        for (r, v) in rhs.iter_mut().zip(&d) {
+            *r = f64::from(*v);
+        }
+    }
+
+    /// Frees the factor (and the kept matrix), keeping the symbolic analysis.
+    pub fn release(&mut self) {
+        self.factored = Factored::None;
+        self.l_values = Vec::new();
+        self.l_single = Vec::new();
+        self.a_values = Vec::new();
+    }
+
     /// Factors a symmetric matrix that may be indefinite, as L D L^T in double precision
     /// without pivoting (the fill-reducing ordering and symbolic analysis are the ones of
     /// the Cholesky factorization). For a tangent stiffness that lost definiteness at a
@@ -307,7 +376,7 @@ impl CholeskySolver {
             .factorize_numeric_ldlt(
                 &mut l,
                 a,
-                Side::Upper,
+                Side::Lower,
                 LdltRegularization::default(),
                 self.par,
                 stack,
@@ -352,7 +421,7 @@ impl CholeskySolver {
         let result = self.symbolic.factorize_numeric_llt(
             l,
             a,
-            Side::Upper,
+            Side::Lower,
             LltRegularization::default(),
             self.par,
             stack,
@@ -480,6 +549,27 @@ impl CholeskySolver {
     }
 }
 
+/// The other triangle of a pattern's structure: (col_ptr, row_idx) of its transpose, rows
+/// sorted.
+fn transposed(p: &SymmetricPattern) -> (Vec<usize>, Vec<usize>) {
+    let mut col_ptr = vec![0usize; p.n + 1];
+    for &i in &p.row_idx {
+        col_ptr[i + 1] += 1;
+    }
+    for j in 0..p.n {
+        col_ptr[j + 1] += col_ptr[j];
+    }
+    let mut next = col_ptr.clone();
+    let mut row_idx = vec![0usize; p.nnz()];
+    for j in 0..p.n {
+        for &i in &p.row_idx[p.col_ptr[j]..p.col_ptr[j + 1]] {
+            row_idx[next[i]] = j;
+            next[i] += 1;
+        }
+    }
+    (col_ptr, row_idx)
+}
+
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
@@ -488,19 +578,19 @@ fn norm(v: &[f64]) -> f64 {
 mod tests {
     use super::*;
 
-    /// Upper triangle of [[4, 1, 0, 2], [1, -3, 1, 0], [0, 1, 2, 1], [2, 0, 1, 5]] (one
-    /// negative eigenvalue) and of a singular matrix.
+    /// Lower triangle of [[4, 1, 0, 2], [1, -3, 1, 0], [0, 1, 2, 1], [2, 0, 1, 5]] (one
+    /// negative eigenvalue).
     fn pattern() -> SymmetricPattern {
         SymmetricPattern {
             n: 4,
-            col_ptr: vec![0, 1, 3, 5, 8],
-            row_idx: vec![0, 0, 1, 1, 2, 0, 2, 3],
+            col_ptr: vec![0, 3, 5, 7, 8],
+            row_idx: vec![0, 1, 3, 1, 2, 2, 3, 3],
         }
     }
 
     #[test]
     fn indefinite_matrix_is_solved_by_ldlt() {
-        let values = vec![4.0, 1.0, -3.0, 1.0, 2.0, 2.0, 1.0, 5.0];
+        let values = vec![4.0, 1.0, 2.0, -3.0, 1.0, 2.0, 1.0, 5.0];
         let mut solver = CholeskySolver::analyse(pattern(), &Ordering::Amd, 1).unwrap();
         assert!(matches!(
             solver.factor(&values),
@@ -515,7 +605,7 @@ mod tests {
             assert!((a - e).abs() < 1e-13, "{b:?}");
         }
         // A positive definite matrix afterwards goes back to Cholesky.
-        let spd = vec![4.0, 1.0, 3.0, 1.0, 2.0, 2.0, 1.0, 5.0];
+        let spd = vec![4.0, 1.0, 2.0, 3.0, 1.0, 2.0, 1.0, 5.0];
         solver.factor(&spd).unwrap();
         assert!(!solver.is_indefinite());
     }
@@ -525,8 +615,8 @@ mod tests {
         // Rows 0 and 1 equal: [[1, 1], [1, 1]] in the leading block.
         let p = SymmetricPattern {
             n: 2,
-            col_ptr: vec![0, 1, 3],
-            row_idx: vec![0, 0, 1],
+            col_ptr: vec![0, 2, 3],
+            row_idx: vec![0, 1, 1],
         };
         let mut solver = CholeskySolver::analyse(p, &Ordering::Amd, 1).unwrap();
         assert!(matches!(
