@@ -148,15 +148,15 @@ pub fn pattern(graph: &Graph, dofs: &DofMap) -> SymmetricPattern {
     let mut col_ptr = Vec::with_capacity(n + 1);
     let mut row_idx = Vec::new();
     col_ptr.push(0);
-    let mut rows = Vec::new();
+    let mut rows: Vec<u32> = Vec::new();
     for (j, &g) in dofs.equations.iter().enumerate() {
         let node = g / dpn;
         rows.clear();
-        let push_node = |m: usize, rows: &mut Vec<usize>| {
+        let push_node = |m: usize, rows: &mut Vec<u32>| {
             for d in 0..dpn {
                 if let Dof::Free(i) = dofs.dofs[m * dpn + d] {
                     if i >= j {
-                        rows.push(i);
+                        rows.push(i as u32);
                     }
                 }
             }

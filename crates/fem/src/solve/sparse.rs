@@ -37,7 +37,8 @@ pub enum SparseError {
 pub struct SymmetricPattern {
     pub n: usize,
     pub col_ptr: Vec<usize>,
-    pub row_idx: Vec<usize>,
+    /// Row indices, 32-bit (half the memory of the largest array after the factor's).
+    pub row_idx: Vec<u32>,
 }
 
 impl SymmetricPattern {
@@ -51,6 +52,7 @@ impl SymmetricPattern {
     #[inline]
     pub fn position(&self, row: usize, col: usize) -> Option<usize> {
         let (a, b) = (self.col_ptr[row], self.col_ptr[row + 1]);
+        let col = u32::try_from(col).ok()?;
         self.row_idx[a..b].binary_search(&col).ok().map(|p| a + p)
     }
 
@@ -59,7 +61,7 @@ impl SymmetricPattern {
         let mut y = vec![0.0; self.n];
         for j in 0..self.n {
             for p in self.col_ptr[j]..self.col_ptr[j + 1] {
-                let i = self.row_idx[p];
+                let i = self.row_idx[p] as usize;
                 y[i] += values[p] * x[j];
                 if i != j {
                     y[j] += values[p] * x[i];
@@ -120,7 +122,7 @@ pub struct SolveInfo {
 /// factorization per set of values.
 pub struct CholeskySolver {
     pattern: SymmetricPattern,
-    symbolic: SymbolicCholesky<usize>,
+    analysis: Analysis,
     l_values: Vec<f64>,
     l_single: Vec<f32>,
     /// The double-precision matrix, kept for refinement after a single-precision factor.
@@ -134,7 +136,7 @@ impl std::fmt::Debug for CholeskySolver {
         f.debug_struct("CholeskySolver")
             .field("n", &self.pattern.n)
             .field("nnz_a", &self.pattern.nnz())
-            .field("nnz_l", &self.symbolic.len_val())
+            .field("nnz_l", &self.analysis.len_val())
             .finish()
     }
 }
@@ -149,9 +151,17 @@ impl CholeskySolver {
         ordering: &Ordering,
         threads: usize,
     ) -> Result<Self, SparseError> {
+        Self::analyse_with(pattern, ordering, threads, true)
+    }
+
+    /// As [`Self::analyse`]; `narrow` allows 32-bit indices.
+    fn analyse_with(
+        pattern: SymmetricPattern,
+        ordering: &Ordering,
+        threads: usize,
+        narrow: bool,
+    ) -> Result<Self, SparseError> {
         let n = pattern.n;
-        let sym =
-            SymbolicSparseColMatRef::new_checked(n, n, &pattern.col_ptr, None, &pattern.row_idx);
         let (fwd, inv): (Vec<usize>, Vec<usize>) = match ordering {
             Ordering::Custom(new_index) => {
                 let mut fwd = vec![0usize; n];
@@ -162,26 +172,38 @@ impl CholeskySolver {
             }
             Ordering::Amd | Ordering::Identity => (Vec::new(), Vec::new()),
         };
-        let ord = match ordering {
-            Ordering::Amd => SymmetricOrdering::Amd,
-            Ordering::Identity => SymmetricOrdering::Identity,
-            Ordering::Custom(_) => SymmetricOrdering::Custom(PermRef::new_checked(&fwd, &inv, n)),
+        // 32-bit indices when the factor's entries can be counted in them, which halves
+        // the index arrays of the pattern and of the analysis; 64-bit beyond.
+        let analysis = match u32::try_from(pattern.nnz()) {
+            Ok(_) if narrow && n < i32::MAX as usize => {
+                let col_ptr: Vec<u32> = pattern.col_ptr.iter().map(|&c| c as u32).collect();
+                let fwd32: Vec<u32> = fwd.iter().map(|&v| v as u32).collect();
+                let inv32: Vec<u32> = inv.iter().map(|&v| v as u32).collect();
+                match symbolic(
+                    &pattern,
+                    &col_ptr,
+                    &pattern.row_idx,
+                    ordering,
+                    &fwd32,
+                    &inv32,
+                ) {
+                    Ok(symbolic) if symbolic.len_val() < i32::MAX as usize => {
+                        Some(Analysis::Narrow { symbolic, col_ptr })
+                    }
+                    _ => None,
+                }
+            }
+            _ => None,
         };
-        // faer's symbolic analysis reads an unpermuted matrix as its upper triangle
-        // whatever the side, so it gets the upper triangle (the transposed structure).
-        let upper;
-        let (sym, side) = if matches!(ordering, Ordering::Identity) {
-            upper = transposed(&pattern);
-            (
-                SymbolicSparseColMatRef::new_checked(n, n, &upper.0, None, &upper.1),
-                Side::Upper,
-            )
-        } else {
-            (sym, Side::Lower)
+        let analysis = match analysis {
+            Some(a) => a,
+            None => {
+                let row_idx: Vec<usize> = pattern.row_idx.iter().map(|&r| r as usize).collect();
+                let symbolic =
+                    symbolic(&pattern, &pattern.col_ptr, &row_idx, ordering, &fwd, &inv)?;
+                Analysis::Wide { symbolic, row_idx }
+            }
         };
-        let symbolic =
-            factorize_symbolic_cholesky(sym, side, ord, CholeskySymbolicParams::default())
-                .map_err(|e| SparseError::Symbolic(format!("{e:?}")))?;
         let par = if threads > 1 {
             Par::rayon(threads)
         } else {
@@ -189,7 +211,7 @@ impl CholeskySolver {
         };
         Ok(CholeskySolver {
             pattern,
-            symbolic,
+            analysis,
             l_values: Vec::new(),
             l_single: Vec::new(),
             a_values: Vec::new(),
@@ -204,35 +226,19 @@ impl CholeskySolver {
 
     /// Stored entries of the factor L.
     pub fn factor_nnz(&self) -> usize {
-        self.symbolic.len_val()
+        self.analysis.len_val()
     }
 
     /// Floating-point operations of one numeric factorization (sum of squared column
     /// counts of L), for GFLOP/s reports.
     pub fn factor_flops(&self) -> f64 {
-        match self.symbolic.raw() {
-            SymbolicCholeskyRaw::Supernodal(s) => {
-                let mut flops = 0.0;
-                for k in 0..s.n_supernodes() {
-                    let w = s.supernode_end()[k] - s.supernode_begin()[k];
-                    let r = s.supernode(k).pattern().len();
-                    for c in 0..w {
-                        let cnt = (w - c + r) as f64;
-                        flops += cnt * cnt;
-                    }
-                }
-                flops
-            }
-            SymbolicCholeskyRaw::Simplicial(s) => {
-                let cp = s.col_ptr();
-                (0..s.ncols())
-                    .map(|j| ((cp[j + 1] - cp[j]) as f64).powi(2))
-                    .sum()
-            }
+        match &self.analysis {
+            Analysis::Narrow { symbolic, .. } => flops(symbolic),
+            Analysis::Wide { symbolic, .. } => flops(symbolic),
         }
     }
 
-    /// Factors the matrix whose upper triangle (in this solver's pattern) is `values`, in
+    /// Factors the matrix whose triangle (in this solver's pattern) is `values`, in
     /// double precision.
     ///
     /// # Errors
@@ -268,8 +274,8 @@ impl CholeskySolver {
         self.factored = Factored::None;
         if precision == Precision::Mixed {
             let single: Vec<f32> = values.iter().map(|&v| v as f32).collect();
-            if self.l_single.len() != self.symbolic.len_val() {
-                self.l_single = vec![0.0; self.symbolic.len_val()];
+            if self.l_single.len() != self.analysis.len_val() {
+                self.l_single = vec![0.0; self.analysis.len_val()];
             }
             let mut l = std::mem::take(&mut self.l_single);
             let ok = self.numeric(&mut l, &single).is_ok();
@@ -283,8 +289,8 @@ impl CholeskySolver {
             }
             self.l_single = Vec::new();
         }
-        if self.l_values.len() != self.symbolic.len_val() {
-            self.l_values = vec![0.0; self.symbolic.len_val()];
+        if self.l_values.len() != self.analysis.len_val() {
+            self.l_values = vec![0.0; self.analysis.len_val()];
         }
         let mut l = std::mem::take(&mut self.l_values);
         let result = self.numeric(&mut l, &values);
@@ -304,8 +310,8 @@ impl CholeskySolver {
         self.factored = Factored::None;
         self.l_values = Vec::new();
         self.a_values = Vec::new();
-        if self.l_single.len() != self.symbolic.len_val() {
-            self.l_single = vec![0.0; self.symbolic.len_val()];
+        if self.l_single.len() != self.analysis.len_val() {
+            self.l_single = vec![0.0; self.analysis.len_val()];
         }
         let mut l = std::mem::take(&mut self.l_single);
         let result = self.numeric(&mut l, values);
@@ -353,50 +359,24 @@ impl CholeskySolver {
     /// [`SparseError::Singular`] at a zero pivot.
     pub fn factor_indefinite(&mut self, values: &[f64]) -> Result<(), SparseError> {
         self.factored = Factored::None;
-        if self.l_values.len() != self.symbolic.len_val() {
-            self.l_values = vec![0.0; self.symbolic.len_val()];
+        if self.l_values.len() != self.analysis.len_val() {
+            self.l_values = vec![0.0; self.analysis.len_val()];
         }
-        let n = self.pattern.n;
-        let sym = SymbolicSparseColMatRef::new_checked(
-            n,
-            n,
-            &self.pattern.col_ptr,
-            None,
-            &self.pattern.row_idx,
-        );
-        let a = SparseColMatRef::new(sym, values);
-        let req = self
-            .symbolic
-            .factorize_numeric_ldlt_scratch::<f64>(self.par, Default::default());
-        let mut mem = MemBuffer::new(req);
-        let stack = MemStack::new(&mut mem);
         let mut l = std::mem::take(&mut self.l_values);
-        let result = self
-            .symbolic
-            .factorize_numeric_ldlt(
-                &mut l,
-                a,
-                Side::Lower,
-                LdltRegularization::default(),
-                self.par,
-                stack,
-                Default::default(),
-            )
-            .map(|_| ());
+        let result = match &self.analysis {
+            Analysis::Narrow { symbolic, col_ptr } => {
+                let a = structure(self.pattern.n, col_ptr, &self.pattern.row_idx);
+                ldlt(symbolic, a, &mut l, values, self.par)
+            }
+            Analysis::Wide { symbolic, row_idx } => {
+                let a = structure(self.pattern.n, &self.pattern.col_ptr, row_idx);
+                ldlt(symbolic, a, &mut l, values, self.par)
+            }
+        };
         self.l_values = l;
-        match result {
-            Ok(()) => {
-                self.factored = Factored::Indefinite;
-                Ok(())
-            }
-            Err(LdltError::ZeroPivot { index }) => {
-                let equation = match self.symbolic.perm() {
-                    Some(p) => p.arrays().0.get(index).copied().unwrap_or(index),
-                    None => index,
-                };
-                Err(SparseError::Singular { equation })
-            }
-        }
+        result?;
+        self.factored = Factored::Indefinite;
+        Ok(())
     }
 
     fn numeric<T: faer::traits::RealField + Copy>(
@@ -404,49 +384,28 @@ impl CholeskySolver {
         l: &mut [T],
         values: &[T],
     ) -> Result<(), SparseError> {
-        let n = self.pattern.n;
-        let sym = SymbolicSparseColMatRef::new_checked(
-            n,
-            n,
-            &self.pattern.col_ptr,
-            None,
-            &self.pattern.row_idx,
-        );
-        let a = SparseColMatRef::new(sym, values);
-        let req = self
-            .symbolic
-            .factorize_numeric_llt_scratch::<T>(self.par, Default::default());
-        let mut mem = MemBuffer::new(req);
-        let stack = MemStack::new(&mut mem);
-        let result = self.symbolic.factorize_numeric_llt(
-            l,
-            a,
-            Side::Lower,
-            LltRegularization::default(),
-            self.par,
-            stack,
-            Default::default(),
-        );
-        match result {
-            Ok(_) => Ok(()),
-            Err(faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }) => {
-                let equation = match self.symbolic.perm() {
-                    Some(p) => p.arrays().0.get(index).copied().unwrap_or(index),
-                    None => index,
-                };
-                Err(SparseError::NotPositiveDefinite { equation })
+        match &self.analysis {
+            Analysis::Narrow { symbolic, col_ptr } => {
+                let a = structure(self.pattern.n, col_ptr, &self.pattern.row_idx);
+                llt(symbolic, a, l, values, self.par)
+            }
+            Analysis::Wide { symbolic, row_idx } => {
+                let a = structure(self.pattern.n, &self.pattern.col_ptr, row_idx);
+                llt(symbolic, a, l, values, self.par)
             }
         }
     }
 
     fn triangular_solve<T: faer::traits::RealField + Copy>(&self, l: &[T], rhs: &mut [T]) {
-        let n = self.pattern.n;
-        let llt = LltRef::new(&self.symbolic, l);
-        let req = self.symbolic.solve_in_place_scratch::<T>(1, self.par);
-        let mut mem = MemBuffer::new(req);
-        let stack = MemStack::new(&mut mem);
-        let rhs_mat = MatMut::from_column_major_slice_mut(rhs, n, 1);
-        llt.solve_in_place_with_conj(Conj::No, rhs_mat, self.par, stack);
+        assert_eq!(rhs.len(), self.pattern.n);
+        match &self.analysis {
+            Analysis::Narrow { symbolic, .. } => {
+                solve_llt(symbolic, l, rhs, self.par);
+            }
+            Analysis::Wide { symbolic, .. } => {
+                solve_llt(symbolic, l, rhs, self.par);
+            }
+        }
     }
 
     /// Solves A x = b in place with the last factorization; a single-precision factor is
@@ -539,14 +498,172 @@ impl CholeskySolver {
     }
 
     fn indefinite_solve(&self, rhs: &mut [f64]) {
-        let n = self.pattern.n;
-        let ldlt = LdltRef::new(&self.symbolic, &self.l_values);
-        let req = self.symbolic.solve_in_place_scratch::<f64>(1, self.par);
-        let mut mem = MemBuffer::new(req);
-        let stack = MemStack::new(&mut mem);
-        let rhs_mat = MatMut::from_column_major_slice_mut(rhs, n, 1);
-        ldlt.solve_in_place_with_conj(Conj::No, rhs_mat, self.par, stack);
+        match &self.analysis {
+            Analysis::Narrow { symbolic, .. } => {
+                solve_ldlt(symbolic, &self.l_values, rhs, self.par)
+            }
+            Analysis::Wide { symbolic, .. } => solve_ldlt(symbolic, &self.l_values, rhs, self.par),
+        }
     }
+}
+
+/// The symbolic analysis, with the index arrays faer needs besides the pattern's own.
+enum Analysis {
+    /// 32-bit indices: the pattern's row indices, and 32-bit column pointers.
+    Narrow {
+        symbolic: SymbolicCholesky<u32>,
+        col_ptr: Vec<u32>,
+    },
+    /// 64-bit indices: the pattern's column pointers, and 64-bit row indices.
+    Wide {
+        symbolic: SymbolicCholesky<usize>,
+        row_idx: Vec<usize>,
+    },
+}
+
+impl Analysis {
+    fn len_val(&self) -> usize {
+        match self {
+            Analysis::Narrow { symbolic, .. } => symbolic.len_val(),
+            Analysis::Wide { symbolic, .. } => symbolic.len_val(),
+        }
+    }
+}
+
+fn structure<'a, I: faer::Index>(
+    n: usize,
+    col_ptr: &'a [I],
+    row_idx: &'a [I],
+) -> SymbolicSparseColMatRef<'a, I> {
+    SymbolicSparseColMatRef::new_checked(n, n, col_ptr, None, row_idx)
+}
+
+/// The symbolic Cholesky factorization of a pattern given with index type I.
+fn symbolic<I: faer::Index>(
+    pattern: &SymmetricPattern,
+    col_ptr: &[I],
+    row_idx: &[I],
+    ordering: &Ordering,
+    fwd: &[I],
+    inv: &[I],
+) -> Result<SymbolicCholesky<I>, SparseError> {
+    let n = pattern.n;
+    let ord = match ordering {
+        Ordering::Amd => SymmetricOrdering::Amd,
+        Ordering::Identity => SymmetricOrdering::Identity,
+        Ordering::Custom(_) => SymmetricOrdering::Custom(PermRef::new_checked(fwd, inv, n)),
+    };
+    // faer's symbolic analysis reads an unpermuted matrix as its upper triangle whatever
+    // the side, so it gets the upper triangle (the transposed structure).
+    let upper: (Vec<I>, Vec<I>);
+    let (sym, side) = if matches!(ordering, Ordering::Identity) {
+        let (c, r) = transposed(pattern);
+        upper = (
+            c.into_iter().map(I::truncate).collect(),
+            r.into_iter().map(I::truncate).collect(),
+        );
+        (structure(n, &upper.0, &upper.1), Side::Upper)
+    } else {
+        (structure(n, col_ptr, row_idx), Side::Lower)
+    };
+    factorize_symbolic_cholesky(sym, side, ord, CholeskySymbolicParams::default())
+        .map_err(|e| SparseError::Symbolic(format!("{e:?}")))
+}
+
+/// Original equation of a pivot index of the factorization.
+fn original<I: faer::Index>(symbolic: &SymbolicCholesky<I>, index: usize) -> usize {
+    match symbolic.perm() {
+        Some(p) => p.arrays().0.get(index).map_or(index, |&v| v.zx()),
+        None => index,
+    }
+}
+
+fn llt<I: faer::Index, T: faer::traits::RealField + Copy>(
+    symbolic: &SymbolicCholesky<I>,
+    a: SymbolicSparseColMatRef<'_, I>,
+    l: &mut [T],
+    values: &[T],
+    par: Par,
+) -> Result<(), SparseError> {
+    let a = SparseColMatRef::new(a, values);
+    let req = symbolic.factorize_numeric_llt_scratch::<T>(par, Default::default());
+    let mut mem = MemBuffer::new(req);
+    let stack = MemStack::new(&mut mem);
+    let result = symbolic.factorize_numeric_llt(
+        l,
+        a,
+        Side::Lower,
+        LltRegularization::default(),
+        par,
+        stack,
+        Default::default(),
+    );
+    match result {
+        Ok(_) => Ok(()),
+        Err(faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }) => {
+            Err(SparseError::NotPositiveDefinite {
+                equation: original(symbolic, index),
+            })
+        }
+    }
+}
+
+fn ldlt<I: faer::Index>(
+    symbolic: &SymbolicCholesky<I>,
+    a: SymbolicSparseColMatRef<'_, I>,
+    l: &mut [f64],
+    values: &[f64],
+    par: Par,
+) -> Result<(), SparseError> {
+    let a = SparseColMatRef::new(a, values);
+    let req = symbolic.factorize_numeric_ldlt_scratch::<f64>(par, Default::default());
+    let mut mem = MemBuffer::new(req);
+    let stack = MemStack::new(&mut mem);
+    let result = symbolic.factorize_numeric_ldlt(
+        l,
+        a,
+        Side::Lower,
+        LdltRegularization::default(),
+        par,
+        stack,
+        Default::default(),
+    );
+    match result {
+        Ok(_) => Ok(()),
+        Err(LdltError::ZeroPivot { index }) => Err(SparseError::Singular {
+            equation: original(symbolic, index),
+        }),
+    }
+}
+
+fn solve_llt<I: faer::Index, T: faer::traits::RealField + Copy>(
+    symbolic: &SymbolicCholesky<I>,
+    l: &[T],
+    rhs: &mut [T],
+    par: Par,
+) {
+    let n = rhs.len();
+    let llt = LltRef::new(symbolic, l);
+    let req = symbolic.solve_in_place_scratch::<T>(1, par);
+    let mut mem = MemBuffer::new(req);
+    let stack = MemStack::new(&mut mem);
+    let rhs_mat = MatMut::from_column_major_slice_mut(rhs, n, 1);
+    llt.solve_in_place_with_conj(Conj::No, rhs_mat, par, stack);
+}
+
+fn solve_ldlt<I: faer::Index>(
+    symbolic: &SymbolicCholesky<I>,
+    l: &[f64],
+    rhs: &mut [f64],
+    par: Par,
+) {
+    let n = rhs.len();
+    let ldlt = LdltRef::new(symbolic, l);
+    let req = symbolic.solve_in_place_scratch::<f64>(1, par);
+    let mut mem = MemBuffer::new(req);
+    let stack = MemStack::new(&mut mem);
+    let rhs_mat = MatMut::from_column_major_slice_mut(rhs, n, 1);
+    ldlt.solve_in_place_with_conj(Conj::No, rhs_mat, par, stack);
 }
 
 /// The other triangle of a pattern's structure: (col_ptr, row_idx) of its transpose, rows
@@ -554,7 +671,7 @@ impl CholeskySolver {
 fn transposed(p: &SymmetricPattern) -> (Vec<usize>, Vec<usize>) {
     let mut col_ptr = vec![0usize; p.n + 1];
     for &i in &p.row_idx {
-        col_ptr[i + 1] += 1;
+        col_ptr[i as usize + 1] += 1;
     }
     for j in 0..p.n {
         col_ptr[j + 1] += col_ptr[j];
@@ -563,11 +680,35 @@ fn transposed(p: &SymmetricPattern) -> (Vec<usize>, Vec<usize>) {
     let mut row_idx = vec![0usize; p.nnz()];
     for j in 0..p.n {
         for &i in &p.row_idx[p.col_ptr[j]..p.col_ptr[j + 1]] {
+            let i = i as usize;
             row_idx[next[i]] = j;
             next[i] += 1;
         }
     }
     (col_ptr, row_idx)
+}
+
+fn flops<I: faer::Index>(symbolic: &SymbolicCholesky<I>) -> f64 {
+    match symbolic.raw() {
+        SymbolicCholeskyRaw::Supernodal(s) => {
+            let mut flops = 0.0;
+            for k in 0..s.n_supernodes() {
+                let w = s.supernode_end()[k].zx() - s.supernode_begin()[k].zx();
+                let r = s.supernode(k).pattern().len();
+                for c in 0..w {
+                    let cnt = (w - c + r) as f64;
+                    flops += cnt * cnt;
+                }
+            }
+            flops
+        }
+        SymbolicCholeskyRaw::Simplicial(s) => {
+            let cp = s.col_ptr();
+            (0..s.ncols())
+                .map(|j| ((cp[j + 1].zx() - cp[j].zx()) as f64).powi(2))
+                .sum()
+        }
+    }
 }
 
 fn norm(v: &[f64]) -> f64 {
@@ -585,6 +726,32 @@ mod tests {
             n: 4,
             col_ptr: vec![0, 3, 5, 7, 8],
             row_idx: vec![0, 1, 3, 1, 2, 2, 3, 3],
+        }
+    }
+
+    #[test]
+    fn both_index_widths_give_the_same_factor() {
+        let values = vec![4.0, 1.0, 2.0, 3.0, 1.0, 2.0, 1.0, 5.0];
+        let x = [1.0, -2.0, 0.5, 3.0];
+        for ordering in [
+            Ordering::Amd,
+            Ordering::Identity,
+            Ordering::Custom(vec![2, 0, 3, 1]),
+        ] {
+            let mut solutions = Vec::new();
+            for narrow in [true, false] {
+                let mut solver =
+                    CholeskySolver::analyse_with(pattern(), &ordering, 1, narrow).unwrap();
+                assert_eq!(matches!(solver.analysis, Analysis::Narrow { .. }), narrow);
+                solver.factor(&values).unwrap();
+                let mut b = solver.pattern().mul(&values, &x);
+                solver.solve_in_place(&mut b);
+                solutions.push((b, solver.factor_nnz(), solver.factor_flops()));
+            }
+            assert_eq!(solutions[0], solutions[1]);
+            for (a, e) in solutions[0].0.iter().zip(&x) {
+                assert!((a - e).abs() < 1e-13, "{ordering:?}: {solutions:?}");
+            }
         }
     }
 

@@ -220,7 +220,7 @@ impl FullMatrix {
         let mut count = vec![0usize; n + 1];
         for j in 0..n {
             for k in p.col_ptr[j]..p.col_ptr[j + 1] {
-                let i = p.row_idx[k];
+                let i = p.row_idx[k] as usize;
                 count[i + 1] += 1;
                 if i != j {
                     count[j + 1] += 1;
@@ -237,7 +237,7 @@ impl FullMatrix {
         let mut val = vec![0.0; nnz];
         for j in 0..n {
             for k in p.col_ptr[j]..p.col_ptr[j + 1] {
-                let i = p.row_idx[k];
+                let i = p.row_idx[k] as usize;
                 col[next[i]] = j as u32;
                 val[next[i]] = values[k];
                 next[i] += 1;
@@ -270,7 +270,7 @@ fn sym_mul(p: &SymmetricPattern, values: &[f64], x: &[f64], out: &mut [f64]) {
         let xj = x[j];
         let mut acc = 0.0;
         for k in p.col_ptr[j]..p.col_ptr[j + 1] {
-            let i = p.row_idx[k];
+            let i = p.row_idx[k] as usize;
             let a = values[k];
             out[i] += a * xj;
             if i != j {
