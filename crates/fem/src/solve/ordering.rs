@@ -37,15 +37,21 @@ pub fn nested_dissection(g: &Graph) -> Vec<usize> {
     }
     let mut perm = vec![0i32; n];
     let mut iperm = vec![0i32; n];
+    // Two separators tried at each level, the better kept: about 1% less fill (and memory)
+    // on 3D meshes for a little more ordering time.
+    let mut options = vec![0 as metis_sys::idx_t; metis_sys::METIS_NOPTIONS as usize];
+    // SAFETY: `options` has the METIS_NOPTIONS entries METIS_SetDefaultOptions fills.
+    unsafe { metis_sys::METIS_SetDefaultOptions(options.as_mut_ptr()) };
+    options[metis_sys::moptions_et_METIS_OPTION_NSEPS as usize] = 2;
     // SAFETY: the arrays have the sizes METIS_NodeND documents (xadj n+1, adjncy xadj[n],
-    // perm and iperm n); null vwgt and options select METIS's defaults.
+    // perm and iperm n, options METIS_NOPTIONS); a null vwgt gives unit vertex weights.
     let status = unsafe {
         metis_sys::METIS_NodeND(
             &mut nv,
             xadj.as_mut_ptr(),
             adj.as_mut_ptr(),
             std::ptr::null_mut(),
-            std::ptr::null_mut(),
+            options.as_mut_ptr(),
             perm.as_mut_ptr(),
             iperm.as_mut_ptr(),
         )

@@ -566,9 +566,17 @@ fn symbolic<I: faer::Index>(
     } else {
         (structure(n, col_ptr, row_idx), Side::Lower)
     };
-    factorize_symbolic_cholesky(sym, side, ord, CholeskySymbolicParams::default())
+    let mut params = CholeskySymbolicParams::default();
+    params.supernodal_params.relax = Some(RELAX);
+    factorize_symbolic_cholesky(sym, side, ord, params)
         .map_err(|e| SparseError::Symbolic(format!("{e:?}")))
 }
+
+/// Supernode amalgamation: two adjacent supernodes of n columns in all are merged while the
+/// fraction of explicit zeros that adds stays below the bound for n. Stricter than faer's
+/// default for the large supernodes of 3D problems (2% instead of 5% above 48 columns),
+/// which stores fewer zeros in the factor at no measurable cost in speed.
+const RELAX: &[(usize, f64)] = &[(4, 1.0), (16, 0.8), (48, 0.1), (usize::MAX, 0.02)];
 
 /// Original equation of a pivot index of the factorization.
 fn original<I: faer::Index>(symbolic: &SymbolicCholesky<I>, index: usize) -> usize {
