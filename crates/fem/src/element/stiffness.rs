@@ -333,6 +333,36 @@ pub fn stiffness(
     Ok(k)
 }
 
+/// K_e u without forming K_e: the sum over the quadrature points of B^T D B u dV (an order
+/// of magnitude fewer operations than the matrix); incompatible-mode elements condense
+/// their internal modes through the matrix.
+///
+/// # Errors
+/// [`ElementError`] when the Jacobian is not positive at a quadrature point.
+pub fn stiffness_apply(
+    kind: ElementType,
+    coords: &[[f64; 3]],
+    d: &Matrix6<f64>,
+    thickness: f64,
+    u: &[f64],
+) -> Result<Vec<f64>, ElementError> {
+    let op = StrainOperator::new(kind, coords, thickness)?;
+    if op.internal_dofs() > 0 {
+        let (k, _) = stiffness_with(&op, kind, d)?;
+        return Ok((k * DVector::from_column_slice(u)).as_slice().to_vec());
+    }
+    let d = element_material(kind, d);
+    let u = DVector::from_column_slice(u);
+    let mut f = DVector::zeros(u.len());
+    for q in quadrature::stiffness_rule(kind.shape) {
+        let (b, _, pg) = op.at(q.xi, q.weight)?;
+        let strain = &b * &u;
+        let stress = d * nalgebra::Vector6::from_column_slice(strain.as_slice()) * pg.dv;
+        f += b.tr_mul(&DVector::from_column_slice(stress.as_slice()));
+    }
+    Ok(f.as_slice().to_vec())
+}
+
 /// Stiffness plus, for incompatible modes, the recovery matrix R (internal x ndof) with
 /// alpha = R u.
 fn stiffness_with(

@@ -434,7 +434,12 @@ fn factor_and_refine(
                 r[i] = b[i] - kx[i];
             }
             let rel = r.iter().map(|v| v * v).sum::<f64>().sqrt() / bnorm;
-            if rel < 1e-14 || (rel > 0.5 * best && best < 1e-12) {
+            // Done at 1e-14, or at the double-precision floor: below 1e-12 a sweep that
+            // gains less than a factor 100 (a single-precision factor gains ~1e4).
+            if rel < 1e-14
+                || (rel < 1e-12 && rel > 1e-2 * best)
+                || (rel > 0.5 * best && best < 1e-12)
+            {
                 rhs.copy_from_slice(&x);
                 let info = super::sparse::SolveInfo {
                     precision: Precision::Mixed,
@@ -488,10 +493,13 @@ fn free_stiffness_product(model: &Model, dofs: &DofMap, x: &[f64]) -> Result<Vec
         let parts: Vec<Result<Vec<f64>, SolveError>> = (start..end)
             .into_par_iter()
             .map(|e| {
-                let k = element_stiffness(model, e)?;
-                let g = assembly_dofs(&model.mesh.elements[e].nodes, dpn);
-                let ue = nalgebra::DVector::from_iterator(g.len(), g.iter().map(|&i| value(i)));
-                Ok((&k * ue).as_slice().to_vec())
+                let elem = &model.mesh.elements[e];
+                let g = assembly_dofs(&elem.nodes, dpn);
+                let ue: Vec<f64> = g.iter().map(|&i| value(i)).collect();
+                let d = element_material(model, e)?;
+                let coords = model.mesh.element_coords(e);
+                el::stiffness_apply(elem.kind, &coords, &d, model.sections[e].thickness, &ue)
+                    .map_err(|s| element_error(model, e, s))
             })
             .collect();
         for (offset, p) in parts.into_iter().enumerate() {

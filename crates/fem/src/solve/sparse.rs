@@ -449,7 +449,12 @@ impl CholeskySolver {
                 r[i] = b[i] - ax[i];
             }
             let rel = norm(&r) / bnorm;
-            if rel < 1e-14 || (rel > 0.5 * best && best < 1e-12) {
+            // Done at 1e-14, or at the double-precision floor: below 1e-12 a sweep that
+            // gains less than a factor 100 (a single-precision factor gains ~1e4).
+            if rel < 1e-14
+                || (rel < 1e-12 && rel > 1e-2 * best)
+                || (rel > 0.5 * best && best < 1e-12)
+            {
                 rhs.copy_from_slice(&x);
                 return Ok(SolveInfo {
                     precision: Precision::Mixed,
