@@ -147,7 +147,7 @@ fn main() {
             if cok {
                 println!("  CalculiX whole process: {cw:.2} s, peak {}", fmt_peak(cp));
                 let mem_ratio = match (peak, cp) {
-                    (Some(a), Some(b)) => format!("{:.2}", a / b),
+                    (Some(a), Some(b)) => format!("{:.3}", a / b),
                     _ => "n/a".into(),
                 };
                 println!(
