@@ -199,7 +199,7 @@ pub fn expand_node_ordering(node_new_index: &[usize], dofs: &DofMap) -> Vec<usiz
 /// in element order so the result is bitwise deterministic.
 const BATCH: usize = 2048;
 
-/// Assembles element matrices and vectors into the free-free stiffness `values` (upper
+/// Assembles element matrices and vectors into the free-free stiffness `values` (one
 /// triangle in `pattern`), and the right-hand side `rhs` (equations) which receives
 /// `f_e - K_e u_fixed` for each element.
 ///

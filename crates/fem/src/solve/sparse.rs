@@ -1,4 +1,4 @@
-//! Sparse symmetric positive-definite systems: the upper-triangular CSC pattern, built once
+//! Sparse symmetric positive-definite systems: the one-triangle CSC pattern, built once
 //! per mesh, and faer's supernodal Cholesky with its symbolic analysis done once and reused
 //! whenever only the values change (Newton iterations, time steps, load cases).
 
@@ -42,7 +42,7 @@ pub struct SymmetricPattern {
 }
 
 impl SymmetricPattern {
-    /// Number of stored entries (upper triangle with diagonal).
+    /// Number of stored entries (one triangle with the diagonal).
     pub fn nnz(&self) -> usize {
         self.row_idx.len()
     }

@@ -15,7 +15,7 @@ use crate::solve::SolveError;
 pub enum MassMatrix {
     /// Diagonal (HRZ lumping), one entry per free dof.
     Lumped(Vec<f64>),
-    /// Consistent, upper triangle in the stiffness pattern, with its Cholesky factor.
+    /// Consistent, one triangle in the stiffness pattern, with its Cholesky factor.
     Consistent {
         values: Vec<f64>,
         solver: Box<CholeskySolver>,
@@ -180,7 +180,7 @@ impl LinearStructure {
         self.dofs.equations.iter().map(|&g| full[g]).collect()
     }
 
-    /// The stiffness (upper triangle) and its pattern.
+    /// The stiffness (one triangle) and its pattern.
     pub fn stiffness(&self) -> (&SymmetricPattern, &[f64]) {
         (&self.pattern, &self.stiffness)
     }
@@ -263,7 +263,7 @@ impl FullMatrix {
     }
 }
 
-/// out = A x for the symmetric matrix whose upper triangle is `values`.
+/// out = A x for the symmetric matrix whose triangle (in the pattern) is `values`.
 fn sym_mul(p: &SymmetricPattern, values: &[f64], x: &[f64], out: &mut [f64]) {
     out.iter_mut().for_each(|o| *o = 0.0);
     for j in 0..p.n {
