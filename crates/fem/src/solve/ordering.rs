@@ -63,3 +63,117 @@ pub fn nested_dissection(g: &Graph) -> Vec<usize> {
     // original vertex v is iperm[v].
     iperm.iter().map(|&v| v as usize).collect()
 }
+
+/// Reverse Cuthill-McKee ordering, `new_index[old_vertex]`: breadth-first from a
+/// pseudo-peripheral vertex of each component, neighbours by increasing degree, reversed.
+/// Gives a small bandwidth, for matrix-vector products on banded storage.
+pub fn reverse_cuthill_mckee(g: &Graph) -> Vec<usize> {
+    let n = g.num_vertices();
+    let degree = |v: usize| g.xadj[v + 1] - g.xadj[v];
+    let mut visited = vec![false; n];
+    let mut order = Vec::with_capacity(n);
+    // Breadth-first levels from `start` over unvisited vertices: (visit order, last level).
+    let bfs = |start: usize, visited: &[bool]| {
+        let mut seen = visited.to_vec();
+        let mut queue = vec![start];
+        seen[start] = true;
+        let mut head = 0;
+        let mut last_level_start = 0;
+        while head < queue.len() {
+            let level_end = queue.len();
+            last_level_start = head;
+            while head < level_end {
+                let v = queue[head];
+                head += 1;
+                let mut next: Vec<usize> = g
+                    .neighbours(v)
+                    .iter()
+                    .copied()
+                    .filter(|&w| !seen[w])
+                    .collect();
+                next.sort_by_key(|&w| (degree(w), w));
+                for w in next {
+                    if !seen[w] {
+                        seen[w] = true;
+                        queue.push(w);
+                    }
+                }
+            }
+        }
+        (queue, last_level_start)
+    };
+    for root in 0..n {
+        if visited[root] {
+            continue;
+        }
+        // A pseudo-peripheral start: a vertex of least degree in the last level, twice.
+        let mut start = root;
+        for _ in 0..2 {
+            let (queue, last) = bfs(start, &visited);
+            start = *queue[last..]
+                .iter()
+                .min_by_key(|&&v| (degree(v), v))
+                .unwrap_or(&start);
+        }
+        let (queue, _) = bfs(start, &visited);
+        for &v in &queue {
+            visited[v] = true;
+        }
+        order.extend(queue);
+    }
+    let mut new_index = vec![0; n];
+    for (k, &v) in order.iter().rev().enumerate() {
+        new_index[v] = k;
+    }
+    new_index
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The 5-point graph of an nx x ny grid numbered along y first (a wide band).
+    fn grid(nx: usize, ny: usize) -> Graph {
+        let id = |i: usize, j: usize| i * ny + j;
+        let mut xadj = vec![0];
+        let mut adjncy = Vec::new();
+        for i in 0..nx {
+            for j in 0..ny {
+                if i > 0 {
+                    adjncy.push(id(i - 1, j));
+                }
+                if j > 0 {
+                    adjncy.push(id(i, j - 1));
+                }
+                if j + 1 < ny {
+                    adjncy.push(id(i, j + 1));
+                }
+                if i + 1 < nx {
+                    adjncy.push(id(i + 1, j));
+                }
+                xadj.push(adjncy.len());
+            }
+        }
+        Graph { xadj, adjncy }
+    }
+
+    fn bandwidth(g: &Graph, new_index: &[usize]) -> usize {
+        (0..g.num_vertices())
+            .flat_map(|v| g.neighbours(v).iter().map(move |&w| (v, w)))
+            .map(|(v, w)| new_index[v].abs_diff(new_index[w]))
+            .max()
+            .unwrap_or(0)
+    }
+
+    #[test]
+    fn reverse_cuthill_mckee_is_a_permutation_with_a_narrow_band() {
+        let g = grid(3, 40);
+        let identity: Vec<usize> = (0..g.num_vertices()).collect();
+        assert_eq!(bandwidth(&g, &identity), 40);
+        let rcm = reverse_cuthill_mckee(&g);
+        let mut seen = rcm.clone();
+        seen.sort_unstable();
+        assert_eq!(seen, identity);
+        assert!(bandwidth(&g, &rcm) <= 5, "{}", bandwidth(&g, &rcm));
+    }
+}

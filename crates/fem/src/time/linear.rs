@@ -53,8 +53,12 @@ impl LinearStructure {
         let dpn = model.dofs_per_node();
         let prescribed: Vec<(usize, usize, f64)> =
             fixed.iter().map(|&(n, d)| (n, d, 0.0)).collect();
-        let dofs = DofMap::new(&model.mesh, dpn, &prescribed);
+        let mut dofs = DofMap::new(&model.mesh, dpn, &prescribed);
         let graph = assembly::node_graph(&model.mesh);
+        // Equations in reverse Cuthill-McKee order: a narrow band, which the products of
+        // every right-hand-side evaluation run on.
+        let rcm = crate::solve::ordering::reverse_cuthill_mckee(&graph);
+        dofs.renumber(&assembly::expand_node_ordering(&rcm, &dofs));
         let pattern = assembly::pattern(&graph, &dofs);
         let n = dofs.num_equations();
         let mut stiffness = vec![0.0; pattern.nnz()];
@@ -204,18 +208,79 @@ impl LinearStructure {
     }
 }
 
-/// A symmetric matrix stored with both triangles by rows (compressed sparse rows, 32-bit
-/// column indices): its product is a gather per row, without the scattered writes of the
-/// one-triangle product.
+/// A symmetric matrix stored for fast products: both triangles by rows (compressed sparse
+/// rows, 32-bit columns), and also as a dense band (row by row, the band's width on both
+/// sides of the diagonal) when the band holds at most four times the entries. The band
+/// serves products with full vectors (right-hand sides); the rows serve the tangent's
+/// products, whose structure the implicit integrators probe for the Jacobian's pattern.
 #[derive(Debug)]
 struct FullMatrix {
-    row_ptr: Vec<usize>,
-    col: Vec<u32>,
-    val: Vec<f64>,
+    rows: Storage,
+    band: Option<Storage>,
+}
+
+#[derive(Debug)]
+enum Storage {
+    Band {
+        n: usize,
+        half: usize,
+        values: Vec<f64>,
+    },
+    Rows {
+        row_ptr: Vec<usize>,
+        col: Vec<u32>,
+        val: Vec<f64>,
+    },
 }
 
 impl FullMatrix {
     fn new(p: &SymmetricPattern, values: &[f64]) -> Self {
+        FullMatrix {
+            rows: Storage::rows(p, values),
+            band: Storage::band(p, values),
+        }
+    }
+
+    /// out = A x, by the band when there is one.
+    fn mul(&self, x: &[f64], out: &mut [f64]) {
+        self.band.as_ref().unwrap_or(&self.rows).mul(x, out);
+    }
+
+    /// out = A x over the stored entries only.
+    fn mul_sparse(&self, x: &[f64], out: &mut [f64]) {
+        self.rows.mul(x, out);
+    }
+}
+
+impl Storage {
+    fn band(p: &SymmetricPattern, values: &[f64]) -> Option<Self> {
+        let n = p.n;
+        let mut half = 0;
+        for j in 0..n {
+            for k in p.col_ptr[j]..p.col_ptr[j + 1] {
+                half = half.max((p.row_idx[k] as usize).abs_diff(j));
+            }
+        }
+        if n * (2 * half + 1) <= 4 * (2 * p.nnz()) {
+            let w = 2 * half + 1;
+            let mut band = vec![0.0; n * w];
+            for j in 0..n {
+                for k in p.col_ptr[j]..p.col_ptr[j + 1] {
+                    let i = p.row_idx[k] as usize;
+                    band[i * w + half + j - i] = values[k];
+                    band[j * w + half + i - j] = values[k];
+                }
+            }
+            return Some(Storage::Band {
+                n,
+                half,
+                values: band,
+            });
+        }
+        None
+    }
+
+    fn rows(p: &SymmetricPattern, values: &[f64]) -> Self {
         let n = p.n;
         let mut count = vec![0usize; n + 1];
         for j in 0..n {
@@ -248,19 +313,50 @@ impl FullMatrix {
                 }
             }
         }
-        FullMatrix { row_ptr, col, val }
+        Storage::Rows { row_ptr, col, val }
     }
 
     fn mul(&self, x: &[f64], out: &mut [f64]) {
-        for (i, o) in out.iter_mut().enumerate() {
-            let (a, b) = (self.row_ptr[i], self.row_ptr[i + 1]);
-            *o = self.col[a..b]
-                .iter()
-                .zip(&self.val[a..b])
-                .map(|(&c, &v)| v * x[c as usize])
-                .sum();
+        match self {
+            Storage::Band { n, half, values } => {
+                let (n, half, w) = (*n, *half, 2 * half + 1);
+                for (i, o) in out.iter_mut().enumerate() {
+                    let lo = i.saturating_sub(half);
+                    let hi = (i + half + 1).min(n);
+                    let row = &values[i * w + half + lo - i..i * w + half + hi - i];
+                    *o = dot(row, &x[lo..hi]);
+                }
+            }
+            Storage::Rows { row_ptr, col, val } => {
+                for (i, o) in out.iter_mut().enumerate() {
+                    let (a, b) = (row_ptr[i], row_ptr[i + 1]);
+                    *o = col[a..b]
+                        .iter()
+                        .zip(&val[a..b])
+                        .map(|(&c, &v)| v * x[c as usize])
+                        .sum();
+                }
+            }
         }
     }
+}
+
+/// Dot product with eight independent partial sums (vectorizes).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    acc.iter().sum::<f64>() + tail
 }
 
 /// out = A x for the symmetric matrix whose triangle (in the pattern) is `values`.
@@ -342,13 +438,13 @@ impl SecondOrderSystem for LinearStructure {
     }
 
     fn tangent_mul(&self, _u: &[f64], du: &[f64], out: &mut [f64]) {
-        self.stiffness_mul(du, out);
+        self.full.mul_sparse(du, out);
     }
 
     fn damping_mul(&self, _u: &[f64], dv: &[f64], out: &mut [f64]) {
         let Rayleigh { alpha, beta } = self.damping;
         if beta != 0.0 {
-            self.stiffness_mul(dv, out);
+            self.full.mul_sparse(dv, out);
             out.iter_mut().for_each(|o| *o *= beta);
         } else {
             out.iter_mut().for_each(|o| *o = 0.0);
