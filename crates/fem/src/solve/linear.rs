@@ -8,7 +8,7 @@ use rayon::prelude::*;
 
 use super::ordering;
 use super::rigid;
-use super::sparse::{CholeskySolver, Ordering, Precision, SparseError};
+use super::sparse::{CholeskySolver, Ordering, Precision, SolveInfo, SparseError};
 use super::SolveError;
 use crate::assembly::{self, Dof, DofMap};
 use crate::element::stiffness as el;
@@ -347,14 +347,13 @@ pub fn solve_static(
     } else {
         let t = Instant::now();
         solver
-            .factor_owned(values, precision)
+            .factor(&values)
             .map_err(|e| singular_error(model, &dofs, e))?;
+        drop(values);
         let t_factor = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let info = solver
-            .solve_refined(&mut rhs)
-            .map_err(|e| singular_error(model, &dofs, e))?;
-        (info, t_factor, t.elapsed().as_secs_f64())
+        solver.solve_in_place(&mut rhs);
+        (SolveInfo::default(), t_factor, t.elapsed().as_secs_f64())
     };
     solver.release();
 
@@ -403,7 +402,7 @@ fn factor_and_refine(
     solver: &mut CholeskySolver,
     values: Vec<f64>,
     rhs: &mut [f64],
-) -> Result<(super::sparse::SolveInfo, f64, f64), SolveError> {
+) -> Result<(SolveInfo, f64, f64), SolveError> {
     let t = Instant::now();
     let single: Vec<f32> = values.iter().map(|&v| v as f32).collect();
     drop(values);
@@ -413,48 +412,8 @@ fn factor_and_refine(
     let t_factor = t.elapsed().as_secs_f64();
     let t = Instant::now();
     if factored {
-        let b = rhs.to_vec();
-        let bnorm = b
-            .iter()
-            .map(|v| v * v)
-            .sum::<f64>()
-            .sqrt()
-            .max(f64::MIN_POSITIVE);
-        let mut x = vec![0.0; b.len()];
-        let mut r = b.clone();
-        let mut best = f64::INFINITY;
-        let mut stalls = 0;
-        for sweep in 1..=40 {
-            solver.solve_single(&mut r);
-            for (xi, di) in x.iter_mut().zip(&r) {
-                *xi += di;
-            }
-            let kx = free_stiffness_product(model, dofs, &x)?;
-            for i in 0..r.len() {
-                r[i] = b[i] - kx[i];
-            }
-            let rel = r.iter().map(|v| v * v).sum::<f64>().sqrt() / bnorm;
-            // Done at 1e-14, or at the double-precision floor: below 1e-12 a sweep that
-            // gains less than a factor 100 (a single-precision factor gains ~1e4).
-            if rel < 1e-14
-                || (rel < 1e-12 && rel > 1e-2 * best)
-                || (rel > 0.5 * best && best < 1e-12)
-            {
-                rhs.copy_from_slice(&x);
-                let info = super::sparse::SolveInfo {
-                    precision: Precision::Mixed,
-                    refinements: sweep,
-                    residual: rel.min(best),
-                };
-                return Ok((info, t_factor, t.elapsed().as_secs_f64()));
-            }
-            if rel > 0.5 * best {
-                stalls += 1;
-                if stalls >= 3 {
-                    break;
-                }
-            }
-            best = best.min(rel);
+        if let Some(info) = solver.refine(rhs, |x| free_stiffness_product(model, dofs, x))? {
+            return Ok((info, t_factor, t.elapsed().as_secs_f64()));
         }
     }
     // Too ill-conditioned for single precision: assemble again and factor in double.
@@ -470,11 +429,10 @@ fn factor_and_refine(
         |e| element_stiffness(model, e).map(|k| (k, None)),
     )?;
     solver
-        .factor_owned(values, Precision::Double)
+        .factor(&values)
         .map_err(|e| singular_error(model, dofs, e))?;
     solver.solve_in_place(rhs);
-    let info = super::sparse::SolveInfo::default();
-    Ok((info, t_factor, t.elapsed().as_secs_f64()))
+    Ok((SolveInfo::default(), t_factor, t.elapsed().as_secs_f64()))
 }
 
 /// K x on the free dofs (prescribed values taken as zero), element by element.

@@ -91,9 +91,7 @@ pub enum Precision {
     #[default]
     Double,
     /// Factor in single precision (half the memory, about twice the speed) and recover
-    /// double-precision accuracy by iterative refinement against the double-precision matrix;
-    /// falls back to a double-precision factorization when the refinement does not converge
-    /// (a matrix too ill-conditioned for single precision).
+    /// double-precision accuracy by iterative refinement ([`CholeskySolver::refine`]).
     Mixed,
 }
 
@@ -125,8 +123,6 @@ pub struct CholeskySolver {
     analysis: Analysis,
     l_values: Vec<f64>,
     l_single: Vec<f32>,
-    /// The double-precision matrix, kept for refinement after a single-precision factor.
-    a_values: Vec<f64>,
     factored: Factored,
     par: Par,
 }
@@ -214,7 +210,6 @@ impl CholeskySolver {
             analysis,
             l_values: Vec::new(),
             l_single: Vec::new(),
-            a_values: Vec::new(),
             factored: Factored::None,
             par,
         })
@@ -245,63 +240,21 @@ impl CholeskySolver {
     /// [`SparseError::NotPositiveDefinite`] with the equation (original numbering) whose
     /// pivot failed.
     pub fn factor(&mut self, values: &[f64]) -> Result<(), SparseError> {
-        self.factor_with(values, Precision::Double).map(|_| ())
-    }
-
-    /// Factors in the given precision; returns the precision used (a single-precision
-    /// factorization that meets a non-positive pivot is redone in double precision).
-    ///
-    /// # Errors
-    /// [`SparseError::NotPositiveDefinite`] when the double-precision factorization fails.
-    pub fn factor_with(
-        &mut self,
-        values: &[f64],
-        precision: Precision,
-    ) -> Result<Precision, SparseError> {
-        self.factor_owned(values.to_vec(), precision)
-    }
-
-    /// As [`Self::factor_with`], taking the values: a mixed-precision factorization keeps
-    /// them for the refinement instead of a copy, which saves one matrix of memory.
-    ///
-    /// # Errors
-    /// [`SparseError::NotPositiveDefinite`] when the double-precision factorization fails.
-    pub fn factor_owned(
-        &mut self,
-        values: Vec<f64>,
-        precision: Precision,
-    ) -> Result<Precision, SparseError> {
         self.factored = Factored::None;
-        if precision == Precision::Mixed {
-            let single: Vec<f32> = values.iter().map(|&v| v as f32).collect();
-            if self.l_single.len() != self.analysis.len_val() {
-                self.l_single = vec![0.0; self.analysis.len_val()];
-            }
-            let mut l = std::mem::take(&mut self.l_single);
-            let ok = self.numeric(&mut l, &single).is_ok();
-            self.l_single = l;
-            drop(single);
-            if ok {
-                self.a_values = values;
-                self.l_values = Vec::new();
-                self.factored = Factored::Single;
-                return Ok(Precision::Mixed);
-            }
-            self.l_single = Vec::new();
-        }
+        self.l_single = Vec::new();
         if self.l_values.len() != self.analysis.len_val() {
             self.l_values = vec![0.0; self.analysis.len_val()];
         }
         let mut l = std::mem::take(&mut self.l_values);
-        let result = self.numeric(&mut l, &values);
+        let result = self.numeric(&mut l, values);
         self.l_values = l;
         result?;
         self.factored = Factored::Double;
-        Ok(Precision::Double)
+        Ok(())
     }
 
     /// Factors single-precision values in single precision, keeping no copy of the matrix:
-    /// the caller refines with its own residuals (see [`Self::solve_single`]).
+    /// the answer is refined against the caller's residuals (see [`Self::refine`]).
     ///
     /// # Errors
     /// [`SparseError::NotPositiveDefinite`] when a pivot is not positive in single
@@ -309,7 +262,6 @@ impl CholeskySolver {
     pub fn factor_single(&mut self, values: &[f32]) -> Result<(), SparseError> {
         self.factored = Factored::None;
         self.l_values = Vec::new();
-        self.a_values = Vec::new();
         if self.l_single.len() != self.analysis.len_val() {
             self.l_single = vec![0.0; self.analysis.len_val()];
         }
@@ -342,12 +294,11 @@ impl CholeskySolver {
         }
     }
 
-    /// Frees the factor (and the kept matrix), keeping the symbolic analysis.
+    /// Frees the factor, keeping the symbolic analysis.
     pub fn release(&mut self) {
         self.factored = Factored::None;
         self.l_values = Vec::new();
         self.l_single = Vec::new();
-        self.a_values = Vec::new();
     }
 
     /// Factors a symmetric matrix that may be indefinite, as L D L^T in double precision
@@ -408,30 +359,21 @@ impl CholeskySolver {
         }
     }
 
-    /// Solves A x = b in place with the last factorization; a single-precision factor is
-    /// refined against the double-precision matrix to a relative residual of 1e-14 (or as
-    /// far as double precision allows), falling back to a double-precision factorization
-    /// when the refinement stalls.
+    /// Solves A x = b in place by iterative refinement of the single-precision factor:
+    /// `product(x)` returns A x in double precision. Stops at a relative residual of 1e-14
+    /// or at the double-precision floor. Returns `None` (and leaves `rhs` as it was) when
+    /// the refinement stalls: the matrix is too ill-conditioned for single precision.
     ///
     /// # Errors
-    /// [`SparseError::NotPositiveDefinite`] if the fallback factorization fails.
+    /// The first error of `product`.
     ///
     /// # Panics
-    /// If no factorization succeeded yet, or `rhs` has the wrong length.
-    pub fn solve_refined(&mut self, rhs: &mut [f64]) -> Result<SolveInfo, SparseError> {
-        assert!(
-            self.factored != Factored::None,
-            "solve before a successful factorization"
-        );
-        assert_eq!(rhs.len(), self.pattern.n);
-        if self.factored == Factored::Double {
-            self.triangular_solve(&self.l_values, rhs);
-            return Ok(SolveInfo::default());
-        }
-        if self.factored == Factored::Indefinite {
-            self.indefinite_solve(rhs);
-            return Ok(SolveInfo::default());
-        }
+    /// If there is no single-precision factor, or `rhs` has the wrong length.
+    pub fn refine<E>(
+        &self,
+        rhs: &mut [f64],
+        mut product: impl FnMut(&[f64]) -> Result<Vec<f64>, E>,
+    ) -> Result<Option<SolveInfo>, E> {
         let b = rhs.to_vec();
         let bnorm = norm(&b).max(f64::MIN_POSITIVE);
         let mut x = vec![0.0; b.len()];
@@ -439,12 +381,11 @@ impl CholeskySolver {
         let mut best = f64::INFINITY;
         let mut stalls = 0;
         for sweep in 1..=40 {
-            let mut d: Vec<f32> = r.iter().map(|&v| v as f32).collect();
-            self.triangular_solve(&self.l_single, &mut d);
-            for (xi, di) in x.iter_mut().zip(&d) {
-                *xi += f64::from(*di);
+            self.solve_single(&mut r);
+            for (xi, di) in x.iter_mut().zip(&r) {
+                *xi += di;
             }
-            let ax = self.pattern.mul(&self.a_values, &x);
+            let ax = product(&x)?;
             for i in 0..r.len() {
                 r[i] = b[i] - ax[i];
             }
@@ -456,11 +397,11 @@ impl CholeskySolver {
                 || (rel > 0.5 * best && best < 1e-12)
             {
                 rhs.copy_from_slice(&x);
-                return Ok(SolveInfo {
+                return Ok(Some(SolveInfo {
                     precision: Precision::Mixed,
                     refinements: sweep,
                     residual: rel.min(best),
-                });
+                }));
             }
             if rel > 0.5 * best {
                 stalls += 1;
@@ -470,20 +411,15 @@ impl CholeskySolver {
             }
             best = best.min(rel);
         }
-        // Too ill-conditioned for single precision: factor in double and solve directly.
-        let a = std::mem::take(&mut self.a_values);
-        self.factor_owned(a, Precision::Double)?;
-        rhs.copy_from_slice(&b);
-        self.triangular_solve(&self.l_values, rhs);
-        Ok(SolveInfo::default())
+        Ok(None)
     }
 
     /// Solves A x = b in place with the last double-precision factorization (Cholesky or
     /// L D L^T).
     ///
     /// # Panics
-    /// If no double-precision factorization succeeded yet (use [`Self::solve_refined`] after
-    /// a mixed-precision one), or `rhs` has the wrong length.
+    /// If no double-precision factorization succeeded yet (use [`Self::refine`] after a
+    /// single-precision one), or `rhs` has the wrong length.
     pub fn solve_in_place(&self, rhs: &mut [f64]) {
         assert!(
             matches!(self.factored, Factored::Double | Factored::Indefinite),
