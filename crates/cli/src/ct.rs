@@ -9,7 +9,6 @@
 
 mod phantom;
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -21,6 +20,7 @@ use maxillo_imaging::{dicom, nifti, ImagingError, TriMesh, Volume};
 use serde_json::{json, Value};
 
 use crate::output::{write_atomic, write_json};
+use crate::progress::Progress;
 use crate::render::{self, View};
 pub use phantom::Orientation;
 
@@ -76,6 +76,10 @@ pub struct PhantomArgs {
     /// Grid orientation of the written volume.
     #[arg(long, value_enum, default_value_t = Orientation::Identity)]
     pub orientation: Orientation,
+    /// Also write the ground-truth surfaces skin_truth.stl and skull_truth.stl (large: about
+    /// 100 MB each at the default resolution).
+    #[arg(long)]
+    pub truth: bool,
     /// Ground-truth surface resolution, mm (default: min(voxel / 2, 0.75)).
     #[arg(long)]
     pub truth_voxel: Option<f64>,
@@ -152,34 +156,6 @@ pub fn run(cmd: &Command) -> Result<()> {
             let summary = demo(out)?;
             println!("{}", serde_json::to_string_pretty(&summary)?);
             Ok(())
-        }
-    }
-}
-
-/// A progress spinner on stderr when it is a terminal.
-struct Progress(Option<indicatif::ProgressBar>);
-
-impl Progress {
-    fn new() -> Progress {
-        if std::io::stderr().is_terminal() {
-            let pb = indicatif::ProgressBar::new_spinner();
-            pb.enable_steady_tick(std::time::Duration::from_millis(120));
-            Progress(Some(pb))
-        } else {
-            Progress(None)
-        }
-    }
-    fn phase(&self, msg: &str) {
-        if let Some(pb) = &self.0 {
-            pb.set_message(msg.to_string());
-        }
-    }
-}
-
-impl Drop for Progress {
-    fn drop(&mut self) {
-        if let Some(pb) = &self.0 {
-            pb.finish_and_clear();
         }
     }
 }
@@ -282,7 +258,7 @@ pub fn phantom(a: &PhantomArgs) -> Result<Value> {
             .filter(|p| !p.as_os_str().is_empty())
             .unwrap_or_else(|| PathBuf::from(".")),
         (None, Some(d)) => d.clone(),
-        (None, None) => unreachable!("checked above"),
+        (None, None) => bail!("ct phantom needs --out FILE.nii[.gz] and/or --dicom DIR"),
     };
     let landmarks: Vec<Value> = head
         .landmarks()
@@ -333,46 +309,77 @@ pub fn phantom(a: &PhantomArgs) -> Result<Value> {
             "skull_volume_mm3": skull_truth.volume(),
         },
     });
-    times.time("write", &progress, || -> Result<()> {
+    // The DICOM folder is staged as a whole; the NIfTI file, the truth and landmarks.json go
+    // into the NIfTI file's folder together (or into the DICOM folder when there is no NIfTI).
+    let dicom_stage = a
+        .dicom
+        .as_deref()
+        .map(crate::output::Staged::begin)
+        .transpose()?;
+    let mut files = match &a.out {
+        Some(_) => Some(crate::output::FileSet::begin(&truth_dir)?),
+        None => None,
+    };
+    let rename =
+        |e: anyhow::Error, files: &Option<crate::output::FileSet>| match (files, &dicom_stage) {
+            (Some(f), _) => f.rename_error(e),
+            (None, Some(d)) => d.rename_error(e),
+            (None, None) => e,
+        };
+    let mut place = |name: &str| -> PathBuf {
+        match (&mut files, &dicom_stage) {
+            (Some(f), _) => f.path(name),
+            (None, Some(d)) => d.path().join(name),
+            (None, None) => PathBuf::from(name),
+        }
+    };
+    let written = times.time("write", &progress, || -> Result<Vec<String>> {
+        let mut written = Vec::new();
         if let Some(out) = &a.out {
-            let tmp_name = out.with_file_name(format!(
-                ".{}.partial{}",
-                out.file_name()
-                    .map(|n| n.to_string_lossy().into_owned())
-                    .unwrap_or_default(),
-                if out.to_string_lossy().ends_with(".gz") {
-                    ".gz"
-                } else {
-                    ""
-                }
-            ));
-            if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
-                crate::output::ensure_dir(parent)?;
-            }
-            nifti::write(&tmp_name, &vol)?;
-            std::fs::rename(&tmp_name, out)
-                .with_context(|| format!("cannot write {}", out.display()))?;
+            let name = file_name(out);
+            nifti::write(&place(&name), &vol)?;
+            written.push(out.display().to_string());
         }
-        if let Some(dir) = &a.dicom {
+        if let (Some(dir), Some(stage)) = (&a.dicom, &dicom_stage) {
             let info = dicom::SeriesInfo::synthetic(a.seed, "maxillo head phantom");
-            dicom::write_series(dir, &vol, &info)?;
+            dicom::write_series(stage.path(), &vol, &info)?;
+            written.push(dir.display().to_string());
         }
-        write_surface(
-            &truth_dir.join("skin_truth.stl"),
-            &skin_truth,
-            SurfaceFormat::Stl,
-        )?;
-        write_surface(
-            &truth_dir.join("skull_truth.stl"),
-            &skull_truth,
-            SurfaceFormat::Stl,
-        )?;
-        Ok(())
-    })?;
+        if a.truth {
+            for (name, mesh) in [
+                ("skin_truth.stl", &skin_truth),
+                ("skull_truth.stl", &skull_truth),
+            ] {
+                write_surface(&place(name), mesh, SurfaceFormat::Stl)?;
+                written.push(truth_dir.join(name).display().to_string());
+            }
+        }
+        Ok(written)
+    });
+    let landmarks_path = place("landmarks.json");
+    let written = written.map_err(|e| rename(e, &files))?;
     let mut summary = summary;
     summary["timings_s"] = times.json();
-    write_json(&truth_dir.join("landmarks.json"), &summary)?;
+    write_json(&landmarks_path, &summary).map_err(|e| rename(e, &files))?;
+    if let Some(f) = files {
+        f.commit()?;
+    }
+    if let Some(d) = dicom_stage {
+        d.commit()?;
+    }
+    eprintln!(
+        "wrote {} and {}",
+        written.join(", "),
+        truth_dir.join("landmarks.json").display()
+    );
     Ok(summary)
+}
+
+/// The last component of a path, as text.
+fn file_name(path: &Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into())
 }
 
 fn write_surface(path: &Path, mesh: &TriMesh, format: SurfaceFormat) -> Result<()> {
@@ -540,6 +547,7 @@ pub fn demo(out: &Path) -> Result<Value> {
         seed: 1,
         blur: 0.0,
         orientation: Orientation::Identity,
+        truth: false,
         truth_voxel: Some(0.75),
         scale: 1.0,
         face_height: maxillo_face::anatomy::BASE_FACE_HEIGHT,
@@ -577,12 +585,12 @@ pub fn demo(out: &Path) -> Result<Value> {
             let img = render::render(&mesh.vertices, &mesh.triangles, None, view, (600, 600));
             let path = dir.join(format!("{name}_{tag}.png"));
             render::save_png(&img, &path)?;
-            pictures.push(path.display().to_string());
+            pictures.push(format!("ct/{name}_{tag}.png"));
         }
     }
     let summary = json!({
         "stage": "ct",
-        "phantom": format!("{}", dir.join("head.nii.gz").display()),
+        "phantom": "ct/head.nii.gz",
         "voxel_mm": 1.5,
         "skin_triangles": surf["skin"]["triangles"],
         "skull_triangles": surf["skull"]["triangles"],

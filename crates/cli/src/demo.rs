@@ -159,6 +159,7 @@ pub fn run(args: &Args) -> Result<()> {
         precision: "auto".into(),
         mass: "consistent".into(),
         threads: None,
+        deck_label: Some("slab/slab.inp".into()),
     })?;
     eprintln!("maxillo demo: synthetic head CT -> skin and skull surfaces");
     let ct = crate::ct::demo(&args.out)?;
@@ -186,10 +187,6 @@ pub fn run(args: &Args) -> Result<()> {
         "wall_time_s": t0.elapsed().as_secs_f64(),
     });
     output::write_json(&args.out.join("summary.json"), &summary)?;
-    eprintln!(
-        "maxillo demo: done in {:.1} s; see {}",
-        t0.elapsed().as_secs_f64(),
-        args.out.display()
-    );
+    eprintln!("maxillo demo: done in {:.1} s", t0.elapsed().as_secs_f64());
     Ok(())
 }

@@ -16,6 +16,7 @@ mod render;
 mod results;
 mod solve;
 
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -51,16 +52,65 @@ enum Command {
     Demo(demo::Args),
 }
 
+/// The output folder of a command that writes one (`ct phantom` writes files and stages them
+/// itself).
+fn out_folder(cmd: &mut Command) -> Option<&mut PathBuf> {
+    match cmd {
+        Command::Solve(a) => Some(&mut a.out),
+        Command::Example(example::Example::SquareBlock(a)) => Some(&mut a.out),
+        Command::Ct(ct::Command::Phantom(_)) => None,
+        Command::Ct(ct::Command::Surfaces(a)) => Some(&mut a.out),
+        Command::Ct(ct::Command::Demo { out }) => Some(out),
+        Command::Face(face::Command::Atlas(a)) => Some(&mut a.out),
+        Command::Face(face::Command::Muscle(a)) => Some(&mut a.out),
+        Command::Airway(airway::Command::Simulate(a)) => Some(&mut a.out),
+        Command::Airway(airway::Command::Sweep(a)) => Some(&mut a.out),
+        Command::Airway(airway::Command::Pcrit(a)) => Some(&mut a.out),
+        Command::Demo(a) => Some(&mut a.out),
+    }
+}
+
+fn dispatch(cmd: &Command) -> anyhow::Result<()> {
+    match cmd {
+        Command::Solve(args) => solve::run(args),
+        Command::Example(ex) => example::run(ex),
+        Command::Ct(cmd) => ct::run(cmd),
+        Command::Face(cmd) => face::run(cmd),
+        Command::Airway(cmd) => airway::run(cmd),
+        Command::Demo(args) => demo::run(args),
+    }
+}
+
+/// Runs the command into a staging folder and puts it in place of `--out` when complete.
+fn run(mut command: Command) -> anyhow::Result<()> {
+    let Some(out) = out_folder(&mut command) else {
+        return dispatch(&command);
+    };
+    let target = out.clone();
+    let stage = output::Staged::begin(&target)?;
+    *out = stage.path().to_path_buf();
+    match dispatch(&command) {
+        Ok(()) => {
+            stage.commit()?;
+            eprintln!("wrote {}", output::describe_folder(&target));
+            Ok(())
+        }
+        Err(e) if e.is::<output::KeptFailure>() => {
+            let e = stage.rename_error(e);
+            stage.commit()?;
+            Err(e.context(format!(
+                "what was done is in {} (summary.json says where the run stopped)",
+                target.display()
+            )))
+        }
+        Err(e) => Err(stage.rename_error(e)),
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Solve(args) => solve::run(&args),
-        Command::Example(ex) => example::run(&ex),
-        Command::Ct(cmd) => ct::run(&cmd),
-        Command::Face(cmd) => face::run(&cmd),
-        Command::Airway(cmd) => airway::run(&cmd),
-        Command::Demo(args) => demo::run(&args),
-    };
+    output::install_interrupt_handler();
+    let result = run(cli.command);
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {

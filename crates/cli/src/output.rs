@@ -1,16 +1,33 @@
-//! Writing results: whole files or nothing, and error paragraphs.
+//! Writing results: an output folder appears complete or not at all, files are written whole,
+//! and errors are one paragraph.
+//!
+//! Every command writes into a [`Staged`] folder beside its `--out` (a hidden name in the
+//! same parent, so the final rename stays on one file system) and renames it into place when
+//! everything is written. A failed or interrupted run removes its staging folder, so `--out`
+//! keeps what it held before. A folder that holds an earlier maxillo run (it has the marker
+//! file [`MARKER`]) is replaced as a whole; any other non-empty folder is refused before any
+//! work starts.
 
 use std::fs;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 
-/// Joins an error and its causes into one paragraph.
+/// The file that marks a folder as a maxillo output folder.
+pub const MARKER: &str = ".maxillo-output";
+
+/// The longest token of user input an error message repeats, in characters.
+const ECHO_LIMIT: usize = 80;
+
+/// Joins an error and its causes into one paragraph, each line break turned into a space and
+/// any over-long token cut.
 pub fn paragraph(err: &anyhow::Error) -> String {
     let mut parts: Vec<String> = Vec::new();
     for cause in err.chain() {
-        let s = cause.to_string();
+        let s = one_line(&cause.to_string());
         if !parts.iter().any(|p| p.contains(&s)) {
             parts.push(s);
         }
@@ -18,39 +35,365 @@ pub fn paragraph(err: &anyhow::Error) -> String {
     parts.join(": ")
 }
 
-/// Creates the output directory (and its parents).
-pub fn ensure_dir(dir: &Path) -> Result<()> {
-    fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create output directory {}", dir.display()))
+/// One line of at most a few hundred characters: line breaks become spaces, runs of spaces
+/// one space, and a word longer than [`ECHO_LIMIT`] is cut with an ellipsis.
+fn one_line(s: &str) -> String {
+    let mut out = String::with_capacity(s.len().min(1024));
+    for word in s.split_whitespace() {
+        if !out.is_empty() {
+            out.push(' ');
+        }
+        if word.chars().count() > ECHO_LIMIT {
+            out.extend(word.chars().take(ECHO_LIMIT));
+            out.push_str("...");
+        } else {
+            out.push_str(word);
+        }
+    }
+    out
 }
 
-/// Writes a file whole or not at all: the content goes to a temporary name beside the
-/// target, which is renamed over the target once complete.
+/// Creates a directory (and its parents).
+pub fn ensure_dir(dir: &Path) -> Result<()> {
+    fs::create_dir_all(dir).with_context(|| format!("cannot create directory {}", dir.display()))
+}
+
+/// Staging folders of this process still being written, removed on SIGINT/SIGTERM.
+static ACTIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+/// What the process is doing, for the message an interrupt prints.
+static PHASE: Mutex<String> = Mutex::new(String::new());
+static COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// Names the phase now running, for the message an interrupt prints.
+pub fn set_phase(phase: &str) {
+    if let Ok(mut p) = PHASE.lock() {
+        phase.clone_into(&mut p);
+    }
+}
+
+/// Installs the SIGINT/SIGTERM handler: it removes every staging folder, says where the run
+/// stopped, and exits with code 130.
+pub fn install_interrupt_handler() {
+    let _ = ctrlc::set_handler(|| {
+        if let Ok(dirs) = ACTIVE.lock() {
+            for d in dirs.iter() {
+                let _ = fs::remove_dir_all(d);
+            }
+        }
+        let phase = PHASE.lock().map(|p| p.clone()).unwrap_or_default();
+        if phase.is_empty() {
+            eprintln!("interrupted: nothing was written");
+        } else {
+            eprintln!("interrupted while {phase}: nothing was written");
+        }
+        std::process::exit(130);
+    });
+}
+
+/// A unique hidden name beside `path`: `.NAME.maxillo-KIND-PID-N`.
+fn sibling(path: &Path, kind: &str) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    path.with_file_name(format!(
+        ".{name}.maxillo-{kind}-{}-{n}-{nanos}",
+        std::process::id()
+    ))
+}
+
+/// Creates a uniquely named hidden folder beside `path` (in the same parent, so renames stay
+/// on one file system).
+fn staging_dir(path: &Path) -> Result<PathBuf> {
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    let dir = tempfile::Builder::new()
+        .prefix(&format!(".{name}.maxillo-partial-"))
+        .tempdir_in(parent)
+        .with_context(|| format!("cannot create a folder in {}", parent.display()))?;
+    Ok(dir.keep())
+}
+
+/// An output folder being written: everything goes into a hidden folder beside the final one,
+/// which [`Staged::commit`] renames into place. Dropped without a commit, it removes itself.
+#[derive(Debug)]
+pub struct Staged {
+    target: PathBuf,
+    work: PathBuf,
+    committed: bool,
+}
+
+impl Staged {
+    /// Starts writing the output folder `target`.
+    ///
+    /// # Errors
+    /// `target` is a file, or a non-empty folder that holds no earlier maxillo output; the
+    /// staging folder cannot be created.
+    pub fn begin(target: &Path) -> Result<Staged> {
+        let target = if target.as_os_str().is_empty() {
+            PathBuf::from(".")
+        } else {
+            target.to_path_buf()
+        };
+        if target.file_name().is_none() {
+            bail!(
+                "--out {}: name a folder to create (not . or ..)",
+                target.display()
+            );
+        }
+        if target.exists() {
+            if !target.is_dir() {
+                bail!("--out {}: exists and is not a folder", target.display());
+            }
+            if !is_empty_dir(&target) && !target.join(MARKER).exists() {
+                bail!(
+                    "--out {}: the folder holds files that maxillo did not write; \
+                     name a new or empty folder (a folder of an earlier maxillo run is replaced whole)",
+                    target.display()
+                );
+            }
+        }
+        if let Some(parent) = target.parent().filter(|p| !p.as_os_str().is_empty()) {
+            ensure_dir(parent)?;
+        }
+        let work = staging_dir(&target)?;
+        if let Ok(mut a) = ACTIVE.lock() {
+            a.push(work.clone());
+        }
+        let staged = Staged {
+            target,
+            work,
+            committed: false,
+        };
+        write_bytes(&staged.work.join(MARKER), b"maxillo output folder\n")
+            .map_err(|e| staged.rename_error(e))?;
+        Ok(staged)
+    }
+
+    /// The folder to write into.
+    pub fn path(&self) -> &Path {
+        &self.work
+    }
+
+    /// Turns an error that names the staging folder into one that names the final folder.
+    pub fn rename_error(&self, e: anyhow::Error) -> anyhow::Error {
+        let msg = paragraph(&e);
+        let work = self.work.display().to_string();
+        if msg.contains(&work) {
+            anyhow::anyhow!("{}", msg.replace(&work, &self.target.display().to_string()))
+        } else {
+            e
+        }
+    }
+
+    /// Puts the finished folder in place of `target` (an earlier maxillo output there is
+    /// replaced whole).
+    ///
+    /// # Errors
+    /// A rename fails; the staging folder is then removed and `target` keeps what it held.
+    pub fn commit(mut self) -> Result<()> {
+        let old = if self.target.exists() {
+            let old = sibling(&self.target, "old");
+            fs::rename(&self.target, &old)
+                .with_context(|| format!("cannot replace {}", self.target.display()))?;
+            Some(old)
+        } else {
+            None
+        };
+        if let Err(e) = fs::rename(&self.work, &self.target) {
+            if let Some(old) = &old {
+                let _ = fs::rename(old, &self.target);
+            }
+            return Err(e).with_context(|| format!("cannot write {}", self.target.display()));
+        }
+        self.committed = true;
+        self.forget();
+        if let Some(old) = old {
+            let _ = fs::remove_dir_all(old);
+        }
+        Ok(())
+    }
+
+    fn forget(&self) {
+        if let Ok(mut a) = ACTIVE.lock() {
+            a.retain(|d| d != &self.work);
+        }
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = fs::remove_dir_all(&self.work);
+            self.forget();
+        }
+    }
+}
+
+/// Files that go into an existing folder together: each is written into a hidden staging
+/// folder there, and [`FileSet::commit`] renames them into place one after another (each
+/// rename atomic). Dropped without a commit, the staging folder and its files are removed.
+#[derive(Debug)]
+pub struct FileSet {
+    dir: PathBuf,
+    work: PathBuf,
+    names: Vec<String>,
+    committed: bool,
+}
+
+impl FileSet {
+    /// Starts a set of files for `dir` (created if missing).
+    ///
+    /// # Errors
+    /// The folder cannot be created.
+    pub fn begin(dir: &Path) -> Result<FileSet> {
+        let dir = if dir.as_os_str().is_empty() {
+            PathBuf::from(".")
+        } else {
+            dir.to_path_buf()
+        };
+        ensure_dir(&dir)?;
+        let work = staging_dir(&dir.join("files"))?;
+        if let Ok(mut a) = ACTIVE.lock() {
+            a.push(work.clone());
+        }
+        Ok(FileSet {
+            dir,
+            work,
+            names: Vec::new(),
+            committed: false,
+        })
+    }
+
+    /// Where to write the file (or folder) `name` of the set.
+    pub fn path(&mut self, name: &str) -> PathBuf {
+        self.names.push(name.to_string());
+        self.work.join(name)
+    }
+
+    /// Turns an error that names the staging folder into one that names the final folder.
+    pub fn rename_error(&self, e: anyhow::Error) -> anyhow::Error {
+        let msg = paragraph(&e);
+        let work = self.work.display().to_string();
+        if msg.contains(&work) {
+            anyhow::anyhow!("{}", msg.replace(&work, &self.dir.display().to_string()))
+        } else {
+            e
+        }
+    }
+
+    /// Moves every file of the set into place, in the order they were named (a folder that
+    /// exists under a name is replaced).
+    ///
+    /// # Errors
+    /// A rename fails.
+    pub fn commit(mut self) -> Result<()> {
+        for name in &self.names {
+            let (from, to) = (self.work.join(name), self.dir.join(name));
+            if to.is_dir() {
+                let old = sibling(&to, "old");
+                fs::rename(&to, &old)
+                    .with_context(|| format!("cannot replace {}", to.display()))?;
+                let _ = fs::remove_dir_all(old);
+            }
+            fs::rename(&from, &to).with_context(|| format!("cannot write {}", to.display()))?;
+        }
+        self.committed = true;
+        let _ = fs::remove_dir_all(&self.work);
+        if let Ok(mut a) = ACTIVE.lock() {
+            a.retain(|d| d != &self.work);
+        }
+        Ok(())
+    }
+}
+
+impl Drop for FileSet {
+    fn drop(&mut self) {
+        let _ = fs::remove_dir_all(&self.work);
+        if let Ok(mut a) = ACTIVE.lock() {
+            a.retain(|d| d != &self.work);
+        }
+    }
+}
+
+fn is_empty_dir(dir: &Path) -> bool {
+    fs::read_dir(dir).is_ok_and(|mut d| d.next().is_none())
+}
+
+/// A failure after which the output folder is still put in place: a numerical failure whose
+/// partial results and `summary.json` ("completed": false) describe what happened.
+#[derive(Debug)]
+pub struct KeptFailure(pub String);
+
+impl std::fmt::Display for KeptFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for KeptFailure {}
+
+/// "DIR (N files, X MB)": what a finished run left in its folder.
+pub fn describe_folder(dir: &Path) -> String {
+    let (mut files, mut bytes) = (0usize, 0u64);
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in fs::read_dir(&d).into_iter().flatten().flatten() {
+            let path = entry.path();
+            match entry.metadata() {
+                Ok(m) if m.is_dir() => stack.push(path),
+                Ok(m) if entry.file_name() != MARKER => {
+                    files += 1;
+                    bytes += m.len();
+                }
+                _ => {}
+            }
+        }
+    }
+    format!(
+        "{} ({files} files, {:.1} MB)",
+        dir.display(),
+        bytes as f64 / 1e6
+    )
+}
+
+/// Writes a file whole or not at all: the content goes to a unique hidden name beside the
+/// target, which is renamed over the target once complete. Errors name the target file.
 pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
     if let Some(parent) = path.parent() {
         if !parent.as_os_str().is_empty() {
             ensure_dir(parent)?;
         }
     }
-    let tmp = tmp_name(path);
+    let tmp = sibling(path, "tmp");
     let result = (|| -> Result<()> {
-        let file =
-            fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+        let file = fs::File::create(&tmp)?;
         let mut w = BufWriter::new(file);
         fill(&mut w)?;
-        w.flush()
-            .with_context(|| format!("cannot write {}", tmp.display()))?;
+        w.flush()?;
+        w.into_inner().map_err(|e| e.into_error())?.sync_data()?;
+        fs::rename(&tmp, path)?;
         Ok(())
     })();
-    match result {
-        Ok(()) => {
-            fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
-        }
-        Err(e) => {
-            let _ = fs::remove_file(&tmp);
-            Err(e)
-        }
-    }
+    result.map_err(|e| {
+        let _ = fs::remove_file(&tmp);
+        anyhow::anyhow!("cannot write {}: {}", path.display(), root_cause(&e))
+    })
+}
+
+/// The innermost cause of an error, as one line.
+fn root_cause(e: &anyhow::Error) -> String {
+    one_line(&e.root_cause().to_string())
 }
 
 /// Writes bytes whole or not at all.
@@ -67,10 +410,67 @@ pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
     })
 }
 
-fn tmp_name(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.partial"))
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn staged(
+        target: &Path,
+        _keep: fn(&anyhow::Error) -> bool,
+        work: impl FnOnce(&Path) -> Result<()>,
+    ) -> Result<()> {
+        let stage = Staged::begin(target)?;
+        work(stage.path())?;
+        stage.commit()
+    }
+
+    #[test]
+    fn long_tokens_are_cut_and_lines_joined() {
+        let long = "x".repeat(5000);
+        let e = anyhow::anyhow!("deck.inp:3: bad field {long}\nsecond line");
+        let p = paragraph(&e);
+        assert!(p.len() < 200, "{p}");
+        assert!(!p.contains('\n'));
+        assert!(p.ends_with("... second line"), "{p}");
+    }
+
+    #[test]
+    fn a_failed_run_leaves_nothing_and_a_good_one_replaces_the_old() {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("run");
+        let r: Result<()> = staged(
+            &out,
+            |_| false,
+            |d| {
+                write_bytes(&d.join("a.csv"), b"1")?;
+                bail!("failed")
+            },
+        );
+        assert!(r.is_err());
+        assert!(!out.exists());
+        assert_eq!(fs::read_dir(tmp.path()).unwrap().count(), 0);
+        staged(&out, |_| false, |d| write_bytes(&d.join("a.csv"), b"1")).unwrap();
+        staged(&out, |_| false, |d| write_bytes(&d.join("b.csv"), b"2")).unwrap();
+        assert!(!out.join("a.csv").exists() && out.join("b.csv").exists());
+        let r: Result<()> = staged(
+            &out,
+            |_| false,
+            |d| {
+                write_bytes(&d.join("c.csv"), b"3")?;
+                bail!("failed")
+            },
+        );
+        assert!(r.is_err());
+        assert!(out.join("b.csv").exists() && !out.join("c.csv").exists());
+        assert_eq!(fs::read_dir(tmp.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn a_foreign_folder_is_refused() {
+        let tmp = tempfile::tempdir().unwrap();
+        fs::write(tmp.path().join("notes.txt"), "mine").unwrap();
+        let err = Staged::begin(tmp.path()).unwrap_err();
+        assert!(paragraph(&err).contains("did not write"));
+        assert!(tmp.path().join("notes.txt").exists());
+    }
 }

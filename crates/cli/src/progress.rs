@@ -26,6 +26,7 @@ impl Progress {
 
     /// Names the phase now running.
     pub fn phase(&self, msg: &str) {
+        crate::output::set_phase(msg);
         if let Some(b) = &self.bar {
             b.set_message(msg.to_string());
         }
@@ -35,5 +36,11 @@ impl Progress {
         if let Some(b) = &self.bar {
             b.finish_and_clear();
         }
+    }
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        self.finish();
     }
 }

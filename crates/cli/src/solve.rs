@@ -55,6 +55,9 @@ pub struct Args {
     /// Mass matrix of dynamic steps: consistent or lumped.
     #[arg(long, default_value = "consistent")]
     pub mass: String,
+    /// How summary.json names the deck (default: its path).
+    #[arg(skip)]
+    pub deck_label: Option<String>,
 }
 
 /// Adds the deck location of an element named in an engine error.
@@ -123,7 +126,6 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
         precision,
         threads,
     };
-    let created = !args.out.exists();
     output::ensure_dir(&args.out)?;
     let mut run = Run::new(model, &args.out);
     let mut failure: Option<anyhow::Error> = None;
@@ -141,6 +143,10 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
             }),
             _ => run.nonlinear_step(i, step, &options, mass),
         };
+        if let Some(e) = run.write_failure.take() {
+            progress.finish();
+            return Err(e);
+        }
         match outcome {
             Ok(r) => run.results.push(r),
             Err(e) => {
@@ -169,12 +175,9 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
     }
 
     if let Some(e) = &failure {
-        if !numerical_failure && run.results.is_empty() && run.current.is_empty() {
-            // Nothing was computed: leave no output behind.
+        if !numerical_failure {
+            // Bad input or a failed write: the caller removes everything written.
             progress.finish();
-            if created {
-                let _ = std::fs::remove_dir_all(&args.out);
-            }
             return Err(anyhow!("{e}"));
         }
     }
@@ -205,7 +208,7 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
     );
     output::write_json(&args.out.join("summary.json"), &summary)?;
     match failure {
-        Some(e) => Err(e),
+        Some(e) => Err(output::KeptFailure(output::paragraph(&e)).into()),
         None => Ok(summary),
     }
 }
@@ -248,6 +251,8 @@ struct Run<'m> {
     /// Increments of the step in progress (summary entries).
     current: Vec<serde_json::Value>,
     stopped: Option<serde_json::Value>,
+    /// The first failure to write an increment's file.
+    write_failure: Option<anyhow::Error>,
 }
 
 pub(crate) fn increment_json(r: &IncrementRecord) -> serde_json::Value {
@@ -276,6 +281,7 @@ impl<'m> Run<'m> {
             results: Vec::new(),
             current: Vec::new(),
             stopped: None,
+            write_failure: None,
         }
     }
 
@@ -383,12 +389,8 @@ impl<'m> Run<'m> {
         let timings = sys.timings;
         self.system = Some(sys);
         let (u, reactions, v, a, mut stats) = result?;
-        if let Some(e) = write_error {
-            return Err(SolveError::Sparse(
-                maxillo_fem::solve::sparse::SparseError::Symbolic(format!(
-                    "cannot write an increment: {e}"
-                )),
-            ));
+        if write_error.is_some() {
+            self.write_failure = write_error;
         }
         stats["time_s"] = json!({
             "total": t0.elapsed().as_secs_f64(),
@@ -576,7 +578,7 @@ fn summary(
         outputs.push("result.pvd");
     }
     json!({
-        "deck": args.deck.display().to_string(),
+        "deck": args.deck_label.clone().unwrap_or_else(|| args.deck.display().to_string()),
         "heading": model.heading,
         "completed": run.stopped.is_none(),
         "stopped": run.stopped,

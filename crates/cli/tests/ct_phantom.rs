@@ -64,6 +64,7 @@ fn surfaces_match_truth_for_nifti_dicom_and_orientations() {
             p(&nii),
             "--voxel",
             &v,
+            "--truth",
             "--truth-voxel",
             "1",
             "--orientation",
