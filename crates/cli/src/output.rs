@@ -202,23 +202,34 @@ impl Staged {
     /// # Errors
     /// A rename fails; the staging folder is then removed and `target` keeps what it held.
     pub fn commit(mut self) -> Result<()> {
-        let old = if self.target.exists() {
-            let old = sibling(&self.target, "old");
-            fs::rename(&self.target, &old)
-                .with_context(|| format!("cannot replace {}", self.target.display()))?;
-            Some(old)
-        } else {
-            None
-        };
-        if let Err(e) = fs::rename(&self.work, &self.target) {
-            if let Some(old) = &old {
-                let _ = fs::rename(old, &self.target);
+        // Another run into the same folder may put its own in place between the two renames:
+        // try again, so the last run to finish wins and no run fails for it.
+        let mut olds = Vec::new();
+        let mut attempt = 0;
+        loop {
+            if self.target.exists() {
+                let old = sibling(&self.target, "old");
+                match fs::rename(&self.target, &old) {
+                    Ok(()) => olds.push(old),
+                    Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                    Err(e) => {
+                        return Err(e)
+                            .with_context(|| format!("cannot replace {}", self.target.display()))
+                    }
+                }
             }
-            return Err(e).with_context(|| format!("cannot write {}", self.target.display()));
+            match fs::rename(&self.work, &self.target) {
+                Ok(()) => break,
+                Err(_) if attempt < 50 && self.target.exists() => attempt += 1,
+                Err(e) => {
+                    return Err(e)
+                        .with_context(|| format!("cannot write {}", self.target.display()))
+                }
+            }
         }
         self.committed = true;
         self.forget();
-        if let Some(old) = old {
+        for old in olds {
             let _ = fs::remove_dir_all(old);
         }
         Ok(())
