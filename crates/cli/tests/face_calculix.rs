@@ -18,10 +18,6 @@ fn run(args: &[&str]) {
 
 #[test]
 fn calculix_and_maxillo_agree_on_the_atlas_deck() {
-    if Command::new("ccx").arg("-v").output().is_err() {
-        eprintln!("ccx not installed: skipped");
-        return;
-    }
     let dir = tempfile::tempdir().unwrap();
     let atlas = dir.path().join("atlas");
     run(&[
@@ -38,18 +34,10 @@ fn calculix_and_maxillo_agree_on_the_atlas_deck() {
 
     let ccx_dir = dir.path().join("ccx");
     std::fs::create_dir_all(&ccx_dir).unwrap();
-    std::fs::write(ccx_dir.join("job.inp"), &deck).unwrap();
-    let res = Command::new("ccx")
-        .args(["-i", "job"])
-        .current_dir(&ccx_dir)
-        .output()
-        .unwrap();
-    assert!(
-        res.status.success(),
-        "{}",
-        String::from_utf8_lossy(&res.stdout)
-    );
-    let dat = maxillo_io::csv::read_ccx_dat(&ccx_dir.join("job.dat")).unwrap();
+    let reference = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/ccx_reference")
+        .join(maxillo_io::calculix::reference_name("atlas", &deck));
+    let dat = maxillo_io::calculix::answer(&deck, &ccx_dir, &reference).unwrap();
     let ccx = &dat.last().expect("a displacement block").values;
 
     let solved = dir.path().join("solve");

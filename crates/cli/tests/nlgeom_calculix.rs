@@ -1,5 +1,5 @@
 //! Large deformation and dynamics through `maxillo solve`, against CalculiX run on the spot
-//! on the same generated decks (skipped with a message when `ccx` is not installed).
+//! on the same generated decks (against committed CalculiX answers where `ccx` is not installed; CI=true needs `ccx`).
 //!
 //! * NLGEOM statics: a block clamped at x = 0, stretched 35 % at x = L and bent by an end
 //!   load, C3D8 / C3D20 / C3D10 with neo-Hooke and Mooney-Rivlin, C3D8 with `*ELASTIC`: displacements agree to
@@ -14,27 +14,15 @@ use std::process::Command;
 
 use maxillo_fem::element::ElementType;
 use maxillo_fem::generate;
-use maxillo_io::csv;
+use maxillo_io::{calculix, csv};
 
-fn ccx_available() -> bool {
-    Command::new("ccx").arg("-v").output().is_ok()
-}
-
-/// Runs `ccx` on `deck` in `dir`; returns every displacement block (time, values).
-fn run_ccx(deck: &str, dir: &Path) -> Vec<csv::DatDisplacements> {
-    std::fs::write(dir.join("job.inp"), deck).unwrap();
-    let out = Command::new("ccx")
-        .args(["-i", "job"])
-        .current_dir(dir)
-        .env("OMP_NUM_THREADS", "1")
-        .output()
-        .unwrap();
-    let log = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success() && !log.contains("*ERROR"),
-        "ccx failed: {log}"
-    );
-    csv::read_ccx_dat(&dir.join("job.dat")).unwrap()
+/// CalculiX's displacement blocks for `deck`: `ccx` run in `dir` where it is installed, else
+/// the committed answer `tests/ccx_reference/NAME.dat` (a missing `ccx` fails in CI).
+fn run_ccx(deck: &str, dir: &Path, name: &str) -> Vec<csv::DatDisplacements> {
+    let reference = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/ccx_reference")
+        .join(calculix::reference_name(name, deck));
+    calculix::answer(deck, dir, &reference).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
 /// Runs `maxillo solve` on `deck`; returns the output directory's summary.
@@ -150,10 +138,6 @@ fn relative_difference(ours: &csv::Displacements, theirs: &csv::Displacements) -
 
 #[test]
 fn nlgeom_statics_match_calculix() {
-    if !ccx_available() {
-        eprintln!("ccx not installed: skipping the on-the-spot CalculiX comparison");
-        return;
-    }
     let neo = "*HYPERELASTIC, NEO HOOKE\n0.5, 0.2";
     let mr = "*HYPERELASTIC, MOONEY-RIVLIN\n0.35, 0.15, 0.2";
     let cases = [
@@ -169,7 +153,8 @@ fn nlgeom_statics_match_calculix() {
     for (kind, div, material, law) in cases {
         let dir = tempfile::tempdir().unwrap();
         let deck = static_deck(kind, div, material);
-        let ccx = run_ccx(&deck, dir.path());
+        let name = format!("nlgeom_{kind}_{}", law.replace(['.', ' '], ""));
+        let ccx = run_ccx(&deck, dir.path(), &name);
         let theirs = &ccx.last().expect("a displacement block").values;
         let summary = run_maxillo(&deck, dir.path());
         let ours = csv::read_displacements(&dir.path().join("out/displacements.csv")).unwrap();
@@ -248,7 +233,7 @@ fn vtu_point(vtu: &str, node: u64) -> [f64; 3] {
 fn compare_dynamic(nlgeom: bool, load: f64) -> (f64, f64, usize) {
     let dir = tempfile::tempdir().unwrap();
     let deck = cantilever_deck(nlgeom, load);
-    let ccx = run_ccx(&deck, dir.path());
+    let ccx = run_ccx(&deck, dir.path(), &format!("dynamic_nlgeom_{nlgeom}"));
     run_maxillo(&deck, dir.path());
     let node = *ccx[0].values.keys().next().unwrap();
     let hist = our_history(&dir.path().join("out"), node);
@@ -275,10 +260,6 @@ fn compare_dynamic(nlgeom: bool, load: f64) -> (f64, f64, usize) {
 
 #[test]
 fn dynamic_cantilever_history_matches_calculix() {
-    if !ccx_available() {
-        eprintln!("ccx not installed: skipping the on-the-spot CalculiX comparison");
-        return;
-    }
     for (nlgeom, load) in [(false, -1.0), (true, -4.0)] {
         let (rel, umax, n) = compare_dynamic(nlgeom, load);
         println!("dynamic cantilever, NLGEOM {nlgeom}: {n} increments, tip |uz|max {umax:.4}, rel. difference {rel:.2e}");

@@ -1,10 +1,9 @@
 //! Agreement with CalculiX 2.20 on the same decks: the benchmark decks against their
 //! committed `.ccx.csv` answers, and decks generated here (every element type CalculiX
 //! shares with maxillo, every load and boundary kind, orthotropic material with an
-//! orientation) against `ccx` run on the spot (skipped with a note when `ccx` is absent).
+//! orientation) against `ccx` run on the spot (against committed CalculiX answers where `ccx` is absent; CI=true needs `ccx`).
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use maxillo_fem::element::ElementType;
 use maxillo_fem::generate;
@@ -13,6 +12,7 @@ use maxillo_fem::model::{
     ElementSection, FacePressure, Gravity, Model, NodalLoad, Prescribed, Step,
 };
 use maxillo_fem::solve::linear::{solve_static, Options};
+use maxillo_io::calculix;
 use maxillo_io::csv::{self, Displacements};
 use maxillo_io::deck::{self, write::WriteOptions};
 
@@ -68,27 +68,14 @@ fn benchmark_decks_match_calculix_answers() {
     }
 }
 
-fn ccx_available() -> bool {
-    Command::new("ccx").arg("-v").output().is_ok()
-}
-
-/// Runs ccx on the deck text in a fresh directory and returns the last displacement block.
-fn run_ccx(text: &str, dir: &Path) -> Displacements {
-    std::fs::write(dir.join("job.inp"), text).unwrap();
-    let out = Command::new("ccx")
-        .arg("-i")
-        .arg("job")
-        .current_dir(dir)
-        .env("OMP_NUM_THREADS", "1")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "ccx failed: {}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    let blocks = csv::read_ccx_dat(&dir.join("job.dat")).unwrap();
-    blocks.last().unwrap().values.clone()
+/// CalculiX's last displacement block for the deck text: `ccx` run in `dir` where it is
+/// installed, else the committed answer `tests/ccx_reference/NAME.dat` (CI=true needs `ccx`).
+fn run_ccx(text: &str, dir: &Path, name: &str) -> Displacements {
+    let reference = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/ccx_reference")
+        .join(calculix::reference_name(name, text));
+    let blocks = calculix::answer(text, dir, &reference).unwrap_or_else(|e| panic!("{name}: {e}"));
+    blocks.last().expect("a displacement block").values.clone()
 }
 
 /// How the generated block is shaped.
@@ -216,7 +203,7 @@ fn compare_generated(
         "{name}: round trip changed the answer"
     );
     let dir = tempfile::tempdir().unwrap();
-    let theirs = run_ccx(&text, dir.path());
+    let theirs = run_ccx(&text, dir.path(), name);
     let rel = relative_difference(&ours, &theirs, kind.dofs_per_node());
     println!("{name}: max difference / max displacement vs ccx = {rel:.2e}");
     rel
@@ -234,10 +221,6 @@ const STEEL: LinearElastic = LinearElastic::Isotropic {
 
 #[test]
 fn generated_decks_match_calculix_isotropic() {
-    if !ccx_available() {
-        eprintln!("ccx not installed: skipping the on-the-spot CalculiX comparison");
-        return;
-    }
     let mut worst: Vec<(String, f64)> = Vec::new();
     for name in SHARED {
         worst.push((
@@ -252,10 +235,6 @@ fn generated_decks_match_calculix_isotropic() {
 
 #[test]
 fn generated_decks_match_calculix_orthotropic_with_orientation() {
-    if !ccx_available() {
-        eprintln!("ccx not installed: skipping the on-the-spot CalculiX comparison");
-        return;
-    }
     let law = LinearElastic::EngineeringConstants {
         e: [110.0, 6.2, 8.0],
         nu12: 0.3,
@@ -284,10 +263,6 @@ fn generated_decks_match_calculix_orthotropic_with_orientation() {
 /// parallelepipeds det J is constant and the two elements are the same.
 #[test]
 fn incompatible_modes_match_calculix_on_parallelepipeds() {
-    if !ccx_available() {
-        eprintln!("ccx not installed: skipping the on-the-spot CalculiX comparison");
-        return;
-    }
     let affine = Shape {
         curved: false,
         thickness: 1.5,
@@ -301,10 +276,6 @@ fn incompatible_modes_match_calculix_on_parallelepipeds() {
 /// differ by the 3D effect of the thickness, which vanishes as the layer gets thin.
 #[test]
 fn plane_stress_approaches_calculix_as_the_layer_thins() {
-    if !ccx_available() {
-        eprintln!("ccx not installed: skipping the on-the-spot CalculiX comparison");
-        return;
-    }
     for name in ["CPS6", "CPS8"] {
         let thick = compare_generated(name, STEEL, None, CURVED);
         let thin = compare_generated(
