@@ -36,6 +36,7 @@ pub enum Command {
 
 /// Model options shared by every airway command.
 #[derive(clap::Args, Debug, Clone)]
+#[command(allow_negative_numbers = true)]
 pub struct ModelArgs {
     /// Velum and channel geometry (TOML: length, width, thickness, gap, outlet_area, lateral_span; m).
     #[arg(long)]
@@ -55,9 +56,10 @@ pub struct ModelArgs {
     /// Separation area over minimum area.
     #[arg(long, default_value_t = 1.2, allow_hyphen_values = true)]
     pub separation_ratio: f64,
-    /// Elements along the velum and through its thickness (CPE8H).
+    /// Elements along the velum (CPE8H).
     #[arg(long, default_value_t = 16)]
     pub along: usize,
+    /// Elements through the velum's thickness (CPE8H).
     #[arg(long, default_value_t = 2)]
     pub through: usize,
     /// Integrator: tsit45 (explicit, the paper's choice), bdf or esdirk34 (implicit).
@@ -75,6 +77,7 @@ pub struct ModelArgs {
 }
 
 #[derive(clap::Args, Debug, Clone)]
+#[command(allow_negative_numbers = true)]
 pub struct SimulateArgs {
     /// Output directory.
     #[arg(long)]
@@ -99,6 +102,7 @@ pub struct SimulateArgs {
 }
 
 #[derive(clap::Args, Debug, Clone)]
+#[command(allow_negative_numbers = true)]
 pub struct SweepArgs {
     /// Output directory.
     #[arg(long)]
@@ -126,6 +130,7 @@ pub struct SweepArgs {
 }
 
 #[derive(clap::Args, Debug, Clone)]
+#[command(allow_negative_numbers = true)]
 pub struct PcritArgs {
     /// Output directory.
     #[arg(long)]
@@ -598,7 +603,11 @@ fn pcrit_command(a: &PcritArgs) -> Result<Value> {
     });
     output::write_json(&a.out.join("summary.json"), &summary)?;
     match pcrit {
-        Some(p) => println!("Pcrit = {:.1} Pa = {:.2} cmH2O", p, p / PA_PER_CMH2O),
+        Some(p) => println!(
+            "Pcrit = {:.1} Pa = {:.2} cmH2O (normal subjects about -15 cmH2O; obstructive sleep apnea 0 to +5 cmH2O)",
+            p,
+            p / PA_PER_CMH2O
+        ),
         None => println!("Pcrit: the channel stays open down to -100 kPa"),
     }
     match cpap {

@@ -51,6 +51,7 @@ pub enum ClassArg {
 }
 
 #[derive(Args, Debug, Clone)]
+#[command(allow_negative_numbers = true)]
 pub struct PhantomArgs {
     /// NIfTI output (.nii or .nii.gz); ground truth is written in the same folder.
     #[arg(long)]
@@ -104,6 +105,7 @@ pub struct PhantomArgs {
 }
 
 #[derive(Args, Debug, Clone)]
+#[command(allow_negative_numbers = true)]
 pub struct SurfacesArgs {
     /// CT volume: a .nii / .nii.gz file or a folder of DICOM slices.
     pub ct: PathBuf,
@@ -208,15 +210,29 @@ pub fn phantom(a: &PhantomArgs) -> Result<Value> {
         }
     }
     if !(0.2..=10.0).contains(&a.voxel) {
-        bail!("--voxel {} mm: expected 0.2 ..= 10", a.voxel);
+        bail!(
+            "--voxel {} mm: the voxel size must be 0.2 ..= 10 mm",
+            a.voxel
+        );
     }
-    if !(a.noise.is_finite() && a.noise >= 0.0 && a.blur.is_finite() && a.blur >= 0.0) {
-        bail!("--noise and --blur must be non-negative");
+    if !(a.noise.is_finite() && a.noise >= 0.0) {
+        bail!(
+            "--noise {} HU: a standard deviation must be finite and >= 0",
+            a.noise
+        );
     }
-    let truth_h = a.truth_voxel.unwrap_or((a.voxel / 2.0).min(0.75));
-    if !(0.2..=5.0).contains(&truth_h) {
-        bail!("--truth-voxel {truth_h} mm: expected 0.2 ..= 5");
+    if !(a.blur.is_finite() && a.blur >= 0.0) {
+        bail!(
+            "--blur {} mm: a standard deviation must be finite and >= 0",
+            a.blur
+        );
     }
+    if let Some(t) = a.truth_voxel {
+        if !(0.2..=5.0).contains(&t) {
+            bail!("--truth-voxel {t} mm: the truth resolution must be 0.2 ..= 5 mm");
+        }
+    }
+    let truth_h = a.truth_voxel.unwrap_or((a.voxel / 2.0).clamp(0.2, 0.75));
     let params = head_params(a);
     let progress = Progress::new();
     let mut times = Timings::default();

@@ -32,6 +32,7 @@ pub enum Example {
 }
 
 #[derive(clap::Args, Debug, Clone)]
+#[command(allow_negative_numbers = true)]
 pub struct SquareBlockArgs {
     /// Output directory.
     #[arg(long)]
@@ -53,7 +54,20 @@ pub struct SquareBlockArgs {
 
 pub fn run(ex: &Example) -> Result<()> {
     match ex {
-        Example::SquareBlock(args) => square_block(args).map(|_| ()),
+        Example::SquareBlock(args) => {
+            let s = square_block(args)?;
+            for c in s["cases"].as_array().into_iter().flatten() {
+                println!(
+                    "square block {}: top centre u_y = {:.4} mm, largest strain {:.1}%",
+                    c["case"].as_str().unwrap_or(""),
+                    c["top_centre_uy_mm"].as_f64().unwrap_or(f64::NAN),
+                    c["max_principal_strain_percent"]
+                        .as_f64()
+                        .unwrap_or(f64::NAN)
+                );
+            }
+            Ok(())
+        }
     }
 }
 
@@ -158,7 +172,10 @@ pub fn square_block(args: &SquareBlockArgs) -> Result<serde_json::Value> {
     }
     output::ensure_dir(&args.out)?;
     let mut cases = Vec::new();
+    let mut warnings = Vec::new();
     for (case, model, sol) in &solved {
+        let (check, w) = results::small_strain_warnings(model, &sol.u, case.name);
+        warnings.extend(w);
         let file = format!("{}.vtu", case.name);
         results::write_static_vtu(&args.out.join(&file), model, sol)?;
         let centre = (0..model.mesh.num_nodes())
@@ -185,7 +202,9 @@ pub fn square_block(args: &SquareBlockArgs) -> Result<serde_json::Value> {
             "top_corner_ux_mm": sol.u[corner * 2],
             "max_displacement_mm": umax,
             "max_displacement_node": node,
-            "max_strain_percent": 100.0 * umax / args.size,
+            "max_principal_strain_percent": 100.0 * check.max_strain,
+            "max_rotation_rad": check.max_rotation,
+            "inverted_elements": check.inverted_elements.len(),
         }));
     }
     let panel = |i: usize, title: &str| {
@@ -207,7 +226,12 @@ pub fn square_block(args: &SquareBlockArgs) -> Result<serde_json::Value> {
         &panels,
         2,
         &format!(
-            "Soft square on a plane: plane strain, {} N on top, true scale (grey: reference)",
+            "Soft square on a plane: {}, {} N on top, true scale (grey: reference)",
+            if args.element.to_ascii_uppercase().starts_with("CPS") {
+                "plane stress"
+            } else {
+                "plane strain"
+            },
             args.force
         ),
     )?;
@@ -220,6 +244,7 @@ pub fn square_block(args: &SquareBlockArgs) -> Result<serde_json::Value> {
             "boundary": "bottom nodes fixed in x and y; equal downward forces on every top node",
         },
         "cases": cases,
+        "warnings": warnings,
         "picture": "square_block.png",
         "wall_time_s": t0.elapsed().as_secs_f64(),
     });

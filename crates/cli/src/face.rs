@@ -63,6 +63,7 @@ pub enum Command {
 
 /// Atlas resolution flags.
 #[derive(clap::Args, Debug, Clone)]
+#[command(allow_negative_numbers = true)]
 pub struct Resolution {
     /// Refinement factor of the default atlas in every direction (1 = the paper's two
     /// layers, 24 columns, 14 rows).
@@ -97,6 +98,7 @@ impl Resolution {
 }
 
 #[derive(clap::Args, Debug, Clone)]
+#[command(allow_negative_numbers = true)]
 pub struct AtlasArgs {
     /// Output directory.
     #[arg(long)]
@@ -109,6 +111,7 @@ pub struct AtlasArgs {
 }
 
 #[derive(clap::Args, Debug, Clone)]
+#[command(allow_negative_numbers = true)]
 pub struct MuscleArgs {
     /// Output directory.
     #[arg(long)]
@@ -131,14 +134,35 @@ pub struct MuscleArgs {
     /// Equal load increments of --nonlinear, 1 ..= 1000 (cut back when one fails).
     #[arg(long, default_value_t = 10, requires = "nonlinear")]
     pub increments: usize,
+    /// Skip the mesh-sensitivity check (a second linear solve on the atlas refined twice in
+    /// every direction; a change of the largest displacement over 10% is a warning).
+    #[arg(long)]
+    pub no_mesh_check: bool,
     #[command(flatten)]
     pub resolution: Resolution,
 }
 
 pub fn run(cmd: &Command) -> Result<()> {
     match cmd {
-        Command::Atlas(a) => atlas(a).map(|_| ()),
-        Command::Muscle(a) => muscle(a).map(|_| ()),
+        Command::Atlas(a) => {
+            let s = atlas(a)?;
+            println!(
+                "face atlas: {} nodes, {} elements ({} hexahedra, {} wedges)",
+                s["nodes"], s["elements"], s["hexahedra"], s["wedges"]
+            );
+            Ok(())
+        }
+        Command::Muscle(a) => {
+            let s = muscle(a)?;
+            println!(
+                "face muscle: largest displacement {:.4} mm at node {}; {} nodes, {} elements",
+                s["max_displacement"].as_f64().unwrap_or(f64::NAN),
+                s["max_displacement_node"],
+                s["nodes"],
+                s["elements"]
+            );
+            Ok(())
+        }
     }
 }
 
@@ -503,7 +527,55 @@ pub fn muscle(args: &MuscleArgs) -> Result<serde_json::Value> {
         Deformation::Small
     };
     let run = solve_muscles(&params, &inputs, deformation)?;
-    write_muscle_outputs(&args.out, &params, &inputs, &run)
+    let check = if args.nonlinear || args.no_mesh_check || params.columns > 48 {
+        None
+    } else {
+        Some(mesh_check(&params, &inputs, &run)?)
+    };
+    write_muscle_outputs(&args.out, &params, &inputs, &run, check)
+}
+
+/// The largest displacement magnitude of a solution, and its node label.
+fn max_magnitude(model: &maxillo_fem::model::Model, u: &[f64]) -> (f64, u64) {
+    results::nodal_vectors(u, 3)
+        .iter()
+        .zip(&model.mesh.node_labels)
+        .map(|(v, &l)| ((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt(), l))
+        .fold((0.0, 0), |b, x| if x.0 > b.0 { x } else { b })
+}
+
+/// Mesh sensitivity: the same muscles on the atlas refined twice in every direction. Returns
+/// the record for summary.json and, when the largest displacement changes by more than 10%,
+/// a warning.
+fn mesh_check(
+    params: &AtlasParams,
+    inputs: &[(String, f64, f64)],
+    run: &MuscleRun,
+) -> Result<(serde_json::Value, Option<String>)> {
+    let fine = AtlasParams {
+        columns: params.columns * 2,
+        rows: params.rows * 2,
+        layers: params.layers * 2,
+        ..*params
+    };
+    let refined = solve_muscles(&fine, inputs, Deformation::Small)?;
+    let (coarse_max, _) = max_magnitude(&run.atlas.model, run.solution.u());
+    let (fine_max, _) = max_magnitude(&refined.atlas.model, refined.solution.u());
+    let change = (coarse_max - fine_max).abs() / fine_max.max(1e-300);
+    let warning = (change > 0.1).then(|| {
+        format!(
+            "the largest displacement changes by {:.0}% ({coarse_max:.4} -> {fine_max:.4} mm) on the atlas refined twice: the result is mesh-sensitive; use --refine 2 or more",
+            100.0 * change
+        )
+    });
+    let record = json!({
+        "refined_elements": refined.atlas.model.mesh.elements.len(),
+        "max_displacement_mm": coarse_max,
+        "refined_max_displacement_mm": fine_max,
+        "relative_change": change,
+        "mesh_sensitive": warning.is_some(),
+    });
+    Ok((record, warning))
 }
 
 fn write_muscle_outputs(
@@ -511,6 +583,7 @@ fn write_muscle_outputs(
     params: &AtlasParams,
     inputs: &[(String, f64, f64)],
     run: &MuscleRun,
+    mesh: Option<(serde_json::Value, Option<String>)>,
 ) -> Result<serde_json::Value> {
     let t = Instant::now();
     let atlas = &run.atlas;
@@ -563,6 +636,18 @@ fn write_muscle_outputs(
         );
     }
     let (analysis, solver) = solver_summary(&run.solution);
+    let mut warnings = Vec::new();
+    let mut small_strain = serde_json::Value::Null;
+    if let MuscleSolution::Linear(s) = &run.solution {
+        let (check, w) = results::small_strain_warnings(model, &s.u, "face muscle");
+        small_strain = json!(check);
+        warnings.extend(w);
+    }
+    let (mesh_record, mesh_warning) = mesh.unzip();
+    if let Some(w) = mesh_warning.flatten() {
+        eprintln!("warning: face muscle: {w}");
+        warnings.push(w);
+    }
     let summary = json!({
         "units": "mm, N, MPa; DICOM LPS coordinates (x left, y posterior, z superior)",
         "analysis": analysis,
@@ -577,6 +662,9 @@ fn write_muscle_outputs(
         "max_displacement_node": node,
         "landmarks": marks,
         "solver": solver,
+        "small_strain_check": small_strain,
+        "mesh_check": mesh_record,
+        "warnings": warnings,
         "time_s": { "generate": run.time_generate, "solve": run.time_solve, "write": t.elapsed().as_secs_f64() },
         "outputs": ([vec!["face.vtu".to_string(), "displacements.csv".to_string()], pictures].concat()),
     });
@@ -644,6 +732,13 @@ pub fn demo(out: &Path) -> Result<serde_json::Value> {
     let params = AtlasParams::default();
     let inputs = vec![("ZYGOMATICUS_MAJOR_L".to_string(), 1.0, 0.0)];
     let run = solve_muscles(&params, &inputs, Deformation::Small)?;
-    let muscle_summary = write_muscle_outputs(&dir.join("zygomaticus"), &params, &inputs, &run)?;
+    let check = mesh_check(&params, &inputs, &run)?;
+    let muscle_summary = write_muscle_outputs(
+        &dir.join("zygomaticus"),
+        &params,
+        &inputs,
+        &run,
+        Some(check),
+    )?;
     Ok(json!({ "atlas": atlas_summary, "zygomaticus_major_1n": muscle_summary }))
 }

@@ -51,14 +51,12 @@ pub fn write_static_vtu(path: &Path, model: &Model, sol: &StaticSolution) -> Res
     let mises: Vec<f64> = stress.iter().map(linear::von_mises).collect();
     let u = nodal_vectors(&sol.u, sol.dpn);
     let r = nodal_vectors(&sol.reactions, sol.dpn);
-    let labels: Vec<i64> = model.mesh.node_labels.iter().map(|&l| l as i64).collect();
     let point_data = [
         ("displacement", Values::Vectors(&u)),
         ("reaction_force", Values::Vectors(&r)),
         ("strain", Values::SymTensors(&strain)),
         ("stress", Values::SymTensors(&stress)),
         ("von_mises", Values::Scalars(&mises)),
-        ("node_label", Values::Integers(&labels)),
     ];
     let cells = cell_fields(model);
     let cell_data: Vec<(&str, Values)> = cells
@@ -69,19 +67,14 @@ pub fn write_static_vtu(path: &Path, model: &Model, sol: &StaticSolution) -> Res
     Ok(())
 }
 
-/// Integer cell fields: element label, material index, and one 0/1 array per element set.
+/// Integer cell fields: material index, and one 0/1 array per element set (the VTU writer
+/// adds the element labels).
 pub fn cell_fields(model: &Model) -> Vec<(String, Vec<i64>)> {
     let ne = model.mesh.elements.len();
-    let mut out = vec![
-        (
-            "element_label".to_string(),
-            model.mesh.elements.iter().map(|e| e.label as i64).collect(),
-        ),
-        (
-            "material".to_string(),
-            model.sections.iter().map(|s| s.material as i64).collect(),
-        ),
-    ];
+    let mut out = vec![(
+        "material".to_string(),
+        model.sections.iter().map(|s| s.material as i64).collect(),
+    )];
     for (name, members) in &model.element_sets {
         let mut v = vec![0i64; ne];
         for &e in members {
@@ -142,4 +135,23 @@ pub fn peak_memory_mb() -> f64 {
             })
         })
         .map_or(0.0, |kb| kb / 1024.0)
+}
+
+/// Checks a small-strain answer against small-strain theory; prints each violated assumption
+/// on stderr (prefixed by `what`) and returns the check for `summary.json`.
+pub fn small_strain_warnings(
+    model: &Model,
+    u: &[f64],
+    what: &str,
+) -> (maxillo_fem::validity::SmallStrainCheck, Vec<String>) {
+    let check = maxillo_fem::validity::small_strain_check(model, u);
+    let warnings: Vec<String> = check
+        .warnings()
+        .into_iter()
+        .map(|w| format!("{what}: {w}"))
+        .collect();
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    (check, warnings)
 }

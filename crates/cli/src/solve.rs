@@ -36,6 +36,7 @@ use crate::progress::Progress;
 use crate::results;
 
 #[derive(clap::Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// The Abaqus/CalculiX input deck.
     pub deck: PathBuf,
@@ -81,7 +82,16 @@ fn locate(deck: &Deck, err: SolveError) -> anyhow::Error {
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    solve_deck(args).map(|_| ())
+    let s = solve_deck(args)?;
+    println!(
+        "solve: {} nodes, {} elements, {} dofs; largest displacement {:.6e} at node {} (deck units)",
+        s["nodes"],
+        s["elements"],
+        s["dofs"],
+        s["max_displacement"].as_f64().unwrap_or(f64::NAN),
+        s["max_displacement_node"]
+    );
+    Ok(())
 }
 
 /// Solves the deck and writes the outputs; returns the summary.
@@ -93,10 +103,22 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
         "nd" | "metis" => OrderingChoice::NestedDissection,
         other => bail!("--ordering {other:?}: expected auto, amd or nd"),
     };
-    let threads = args
-        .threads
-        .unwrap_or_else(rayon::current_num_threads)
-        .max(1);
+    let threads = match args.threads {
+        Some(0) => bail!("--threads 0: expected at least 1 thread"),
+        Some(n) => n,
+        None => rayon::current_num_threads(),
+    };
+    let precision = match args.precision.to_ascii_lowercase().as_str() {
+        "auto" => PrecisionChoice::Auto,
+        "double" => PrecisionChoice::Double,
+        "mixed" => PrecisionChoice::Mixed,
+        other => bail!("--precision {other:?}: expected auto, double or mixed"),
+    };
+    let mass = match args.mass.to_ascii_lowercase().as_str() {
+        "consistent" => MassKind::Consistent,
+        "lumped" => MassKind::Lumped,
+        other => bail!("--mass {other:?}: expected consistent or lumped"),
+    };
     let progress = Progress::new();
 
     progress.phase("reading deck");
@@ -110,17 +132,6 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
             args.deck.display()
         );
     }
-    let precision = match args.precision.to_ascii_lowercase().as_str() {
-        "auto" => PrecisionChoice::Auto,
-        "double" => PrecisionChoice::Double,
-        "mixed" => PrecisionChoice::Mixed,
-        other => bail!("--precision {other:?}: expected auto, double or mixed"),
-    };
-    let mass = match args.mass.to_ascii_lowercase().as_str() {
-        "consistent" => MassKind::Consistent,
-        "lumped" => MassKind::Lumped,
-        other => bail!("--mass {other:?}: expected consistent or lumped"),
-    };
     let options = Options {
         ordering,
         precision,
@@ -146,6 +157,12 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
         if let Some(e) = run.write_failure.take() {
             progress.finish();
             return Err(e);
+        }
+        if let Ok(StepResult::Linear(s)) = &outcome {
+            let what = format!("step {} ({})", i + 1, step.name);
+            let (check, w) = results::small_strain_warnings(model, &s.u, &what);
+            run.checks.insert(step.name.clone(), json!(check));
+            run.warnings.extend(w);
         }
         match outcome {
             Ok(r) => run.results.push(r),
@@ -253,6 +270,10 @@ struct Run<'m> {
     stopped: Option<serde_json::Value>,
     /// The first failure to write an increment's file.
     write_failure: Option<anyhow::Error>,
+    /// Small-strain checks of the linear steps, by step name.
+    checks: std::collections::BTreeMap<String, serde_json::Value>,
+    /// Warnings for summary.json (also printed on stderr).
+    warnings: Vec<String>,
 }
 
 pub(crate) fn increment_json(r: &IncrementRecord) -> serde_json::Value {
@@ -282,6 +303,8 @@ impl<'m> Run<'m> {
             current: Vec::new(),
             stopped: None,
             write_failure: None,
+            checks: Default::default(),
+            warnings: Vec::new(),
         }
     }
 
@@ -489,7 +512,7 @@ fn summary(
     for e in &model.mesh.elements {
         *by_type.entry(e.kind.name()).or_default() += 1;
     }
-    let linear_json = |s: &StaticSolution, st: &Stats| {
+    let linear_json = |s: &StaticSolution, st: &Stats, check: &serde_json::Value| {
         let tm = &st.timings;
         let (umax, node) = results::max_displacement(model, s);
         json!({
@@ -503,6 +526,7 @@ fn summary(
             "refinement_sweeps": st.refinements,
             "max_displacement": umax,
             "max_displacement_node": node,
+            "small_strain_check": check,
             "time_s": {
                 "assemble": tm.assemble, "order": tm.order, "symbolic": tm.symbolic,
                 "factor": tm.factor, "solve": tm.solve, "reactions": tm.recover,
@@ -528,7 +552,10 @@ fn summary(
         .zip(&model.steps)
         .map(|(r, step)| {
             let mut j = match r {
-                StepResult::Linear(s) => linear_json(s, &s.stats),
+                StepResult::Linear(s) => {
+                    let check = run.checks.get(&step.name).cloned().unwrap_or_default();
+                    linear_json(s, &s.stats, &check)
+                }
                 StepResult::Nonlinear {
                     u,
                     increments,
@@ -596,6 +623,7 @@ fn summary(
         "time_s": { "read": t_read, "write": t_write, "total": total },
         "peak_memory_mb": results::peak_memory_mb(),
         "ignored_keywords": deck.ignored,
+        "warnings": run.warnings,
         "units": "those of the deck",
         "outputs": outputs,
     })

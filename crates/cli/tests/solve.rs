@@ -268,3 +268,57 @@ fn missing_deck_file() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("nope.inp"));
     assert!(!dir.path().join("out").exists());
 }
+
+/// Every data array name of each section of a VTU file.
+fn array_names(xml: &str, section: &str) -> Vec<String> {
+    let open = format!("<{section}>");
+    let close = format!("</{section}>");
+    let body = &xml[xml.find(&open).unwrap()..xml.find(&close).unwrap()];
+    body.split("Name=\"")
+        .skip(1)
+        .map(|s| s[..s.find('"').unwrap()].to_string())
+        .collect()
+}
+
+#[test]
+fn vtu_arrays_appear_once_each() {
+    let (code, err, out, _d) = run_deck(GOOD);
+    assert_eq!(code, 0, "{err}");
+    let xml = std::fs::read_to_string(out.join("result.vtu")).unwrap();
+    for section in ["PointData", "CellData"] {
+        let names = array_names(&xml, section);
+        let mut unique = names.clone();
+        unique.sort();
+        unique.dedup();
+        assert_eq!(unique.len(), names.len(), "{section}: {names:?}");
+    }
+    assert!(array_names(&xml, "PointData").contains(&"node_label".to_string()));
+    assert!(array_names(&xml, "CellData").contains(&"element_label".to_string()));
+}
+
+#[test]
+fn a_small_strain_answer_at_large_strain_is_a_warning() {
+    // The same bricks pushed down by 40% of their height: exit 0, but stderr and
+    // summary.json say the answer is outside small-strain theory and suggest NLGEOM.
+    let deck = GOOD.replace("11, 3, -1.0\n12, 3, -1.0", "11, 3, -400.0\n12, 3, -400.0");
+    let (code, err, out, _d) = run_deck(&deck);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("warning:") && err.contains("NLGEOM"), "{err}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let w = s["warnings"].as_array().unwrap();
+    assert!(!w.is_empty());
+    assert!(
+        s["steps"][0]["small_strain_check"]["max_strain"]
+            .as_f64()
+            .unwrap()
+            > 0.05
+    );
+    // and the original load stays quiet.
+    let (code, err, out, _d) = run_deck(GOOD);
+    assert_eq!(code, 0);
+    assert!(!err.contains("warning:"), "{err}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["warnings"].as_array().unwrap().len(), 0);
+}

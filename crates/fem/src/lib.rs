@@ -14,3 +14,4 @@ pub mod model;
 pub mod quadrature;
 pub mod solve;
 pub mod time;
+pub mod validity;

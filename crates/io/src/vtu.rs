@@ -54,6 +54,8 @@ pub enum VtuError {
         expected: usize,
         per: &'static str,
     },
+    #[error("data array {name:?} is given twice among the {per} arrays (node_label and element_label are written by the writer itself)")]
+    Duplicate { name: String, per: &'static str },
 }
 
 /// The VTK cell type id of a shape.
@@ -84,6 +86,7 @@ pub fn vtk_node_order(shape: Shape) -> Vec<usize> {
 ///
 /// # Errors
 /// [`VtuError::Length`] when an array does not have one value per point or per cell;
+/// [`VtuError::Duplicate`] when a name is given twice (or is one the writer writes);
 /// [`VtuError::Io`].
 pub fn write_vtu(
     path: &Path,
@@ -92,7 +95,17 @@ pub fn write_vtu(
     cell_data: &[(&str, Values)],
 ) -> Result<(), VtuError> {
     let (np, nc) = (mesh.num_nodes(), mesh.elements.len());
+    let own = [("point", "node_label"), ("cell", "element_label")];
     for (arrays, expected, per) in [(point_data, np, "point"), (cell_data, nc, "cell")] {
+        let mut seen = std::collections::BTreeSet::new();
+        for (name, _) in arrays {
+            if own.contains(&(per, *name)) || !seen.insert(*name) {
+                return Err(VtuError::Duplicate {
+                    name: name.to_string(),
+                    per,
+                });
+            }
+        }
         for (name, v) in arrays {
             if v.len() != expected {
                 return Err(VtuError::Length {

@@ -1,0 +1,140 @@
+//! Whether a small-strain answer is inside the validity of small-strain theory.
+//!
+//! A linear (small-strain, small-rotation) solve is exact only as the displacement gradient
+//! H = du/dX tends to zero. [`small_strain_check`] measures, at every stiffness quadrature
+//! point and every node of every element, the largest principal strain of
+//! eps = (H + H^T)/2, the rotation |H - H^T|/2 (radians, for small values), and
+//! det(I + H): a deformed configuration with det(I + H) <= 0 has turned the element inside
+//! out, which no real tissue does. Callers warn when [`SmallStrainCheck::warnings`] is not
+//! empty and suggest a large-deformation (NLGEOM) analysis.
+
+use nalgebra::{Matrix3, SymmetricEigen};
+use rayon::prelude::*;
+
+use crate::element::{shape, stiffness};
+use crate::model::Model;
+use crate::quadrature;
+
+/// Principal strain beyond which small-strain theory is not to be trusted (5%).
+pub const STRAIN_LIMIT: f64 = 0.05;
+/// Rotation beyond which linearised kinematics are not to be trusted (0.1 rad, 5.7 deg).
+pub const ROTATION_LIMIT: f64 = 0.1;
+
+/// The measures of one small-strain displacement field.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SmallStrainCheck {
+    /// Largest absolute principal strain anywhere.
+    pub max_strain: f64,
+    /// Label of the element where it is.
+    pub max_strain_element: u64,
+    /// Largest rotation anywhere, radians.
+    pub max_rotation: f64,
+    /// Smallest det(I + H) anywhere (1 for a rigid translation).
+    pub min_deformed_jacobian: f64,
+    /// Labels of the elements whose deformed shape is inverted (det(I + H) <= 0).
+    pub inverted_elements: Vec<u64>,
+}
+
+impl SmallStrainCheck {
+    /// One sentence per violated assumption (empty when the answer is inside the theory).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w = Vec::new();
+        if !self.inverted_elements.is_empty() {
+            let shown: Vec<String> = self
+                .inverted_elements
+                .iter()
+                .take(5)
+                .map(u64::to_string)
+                .collect();
+            w.push(format!(
+                "{} element(s) are inverted in the deformed configuration (det(I + grad u) = {:.3} <= 0; elements {}{}): the displacements are impossible for a real body; solve with *STEP, NLGEOM",
+                self.inverted_elements.len(),
+                self.min_deformed_jacobian,
+                shown.join(", "),
+                if self.inverted_elements.len() > 5 { ", ..." } else { "" },
+            ));
+        }
+        if self.max_strain > STRAIN_LIMIT {
+            w.push(format!(
+                "the largest principal strain is {:.1}% (element {}), beyond the {:.0}% where small-strain theory holds; solve with *STEP, NLGEOM",
+                100.0 * self.max_strain,
+                self.max_strain_element,
+                100.0 * STRAIN_LIMIT
+            ));
+        }
+        if self.max_rotation > ROTATION_LIMIT {
+            w.push(format!(
+                "material rotates by up to {:.2} rad ({:.0} deg), beyond the {ROTATION_LIMIT} rad where linearised kinematics hold; solve with *STEP, NLGEOM",
+                self.max_rotation,
+                self.max_rotation.to_degrees()
+            ));
+        }
+        w
+    }
+}
+
+/// Measures the displacement field `u` (the model's dofs per node) of a small-strain solve.
+/// Elements whose reference geometry is invalid are skipped (the solve has refused them).
+pub fn small_strain_check(model: &Model, u: &[f64]) -> SmallStrainCheck {
+    let dpn = model.dofs_per_node();
+    let per_element: Vec<(f64, f64, f64)> = (0..model.mesh.elements.len())
+        .into_par_iter()
+        .map(|e| element_measures(model, e, u, dpn))
+        .collect();
+    let mut check = SmallStrainCheck {
+        max_strain: 0.0,
+        max_strain_element: 0,
+        max_rotation: 0.0,
+        min_deformed_jacobian: 1.0,
+        inverted_elements: Vec::new(),
+    };
+    for (e, &(strain, rotation, det)) in per_element.iter().enumerate() {
+        let label = model.mesh.elements[e].label;
+        if strain > check.max_strain {
+            check.max_strain = strain;
+            check.max_strain_element = label;
+        }
+        check.max_rotation = check.max_rotation.max(rotation);
+        check.min_deformed_jacobian = check.min_deformed_jacobian.min(det);
+        if det <= 0.0 {
+            check.inverted_elements.push(label);
+        }
+    }
+    check
+}
+
+/// (largest principal strain, rotation, smallest det(I + H)) over the element's stiffness
+/// points and nodes.
+fn element_measures(model: &Model, e: usize, u: &[f64], dpn: usize) -> (f64, f64, f64) {
+    let el = &model.mesh.elements[e];
+    let shape_ = el.kind.shape;
+    let coords = model.mesh.element_coords(e);
+    let points = quadrature::stiffness_rule(shape_)
+        .into_iter()
+        .map(|q| q.xi)
+        .chain(shape::node_coords(shape_));
+    let mut out = (0.0f64, 0.0f64, f64::INFINITY);
+    for xi in points {
+        let Ok(g) = stiffness::point_geometry(shape_, &coords, xi, 1.0, 1.0) else {
+            return (0.0, 0.0, 1.0);
+        };
+        let mut h = Matrix3::<f64>::zeros();
+        for (a, &n) in el.nodes.iter().enumerate() {
+            for i in 0..dpn.min(3) {
+                for j in 0..3 {
+                    h[(i, j)] += u[n * dpn + i] * g.dndx[a][j];
+                }
+            }
+        }
+        let eps = 0.5 * (h + h.transpose());
+        let w = 0.5 * (h - h.transpose());
+        let strain = SymmetricEigen::new(eps)
+            .eigenvalues
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let rotation = (w[(0, 1)].powi(2) + w[(0, 2)].powi(2) + w[(1, 2)].powi(2)).sqrt();
+        let det = (Matrix3::identity() + h).determinant();
+        out = (out.0.max(strain), out.1.max(rotation), out.2.min(det));
+    }
+    out
+}
