@@ -6,6 +6,15 @@
 //! regular slice spacing. RescaleSlope/RescaleIntercept are applied, so values are in HU.
 //! Uncompressed transfer syntaxes are read (implicit and explicit VR little endian,
 //! explicit VR big endian); compressed pixel data are reported as unsupported.
+//!
+//! Hostile files are refused with an error, not a crash: sequences nested deeper than
+//! [`MAX_SEQUENCE_DEPTH`] are found by a non-recursive walk before the parser runs, the
+//! parser runs on a thread with a [`PARSE_STACK_BYTES`] stack (a failure there becomes an
+//! error), Rows x Columns is checked against the file size and the series against
+//! [`crate::MAX_VOXELS`] before pixel data are decoded, and a RescaleSlope or
+//! RescaleIntercept that is not a finite number is an error.
+
+mod nesting;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -13,8 +22,10 @@ use std::path::{Path, PathBuf};
 use dicom_core::value::PrimitiveValue;
 use dicom_core::{DataElement, Tag, VR};
 use dicom_dictionary_std::tags;
-use dicom_object::{FileMetaTableBuilder, InMemDicomObject};
+use dicom_object::file::ReadPreamble;
+use dicom_object::{FileMetaTableBuilder, InMemDicomObject, OpenFileOptions};
 
+use crate::samples;
 use crate::volume::norm;
 use crate::{Affine, ImagingError, Volume};
 
@@ -22,6 +33,13 @@ const CT_IMAGE_STORAGE: &str = "1.2.840.10008.5.1.4.1.1.2";
 const EXPLICIT_VR_LE: &str = "1.2.840.10008.1.2.1";
 const IMPLICIT_VR_LE: &str = "1.2.840.10008.1.2";
 const EXPLICIT_VR_BE: &str = "1.2.840.10008.1.2.2";
+
+/// The deepest nesting of sequences accepted in a slice file. CT slices nest a few levels
+/// (enhanced multi-frame objects about four); deeper files are refused as corrupt.
+pub const MAX_SEQUENCE_DEPTH: usize = 64;
+
+/// The stack size of the thread each file is parsed on, bytes.
+pub const PARSE_STACK_BYTES: usize = 256 << 20;
 
 /// One slice as read from its file.
 struct Slice {
@@ -58,17 +76,13 @@ pub fn read_series(dir: &Path, series: Option<&str>) -> Result<Volume, ImagingEr
     names.sort();
     // Headers first: group by series without decoding pixel data.
     let mut groups: BTreeMap<String, Vec<(PathBuf, String)>> = BTreeMap::new();
+    let mut plane = [0usize; 2];
     for p in &names {
         if !has_preamble(p) {
             continue;
         }
-        let obj = dicom_object::OpenFileOptions::new()
-            .read_until(tags::PIXEL_DATA)
-            .open_file(p)
-            .map_err(|e| ImagingError::Dicom {
-                path: p.clone(),
-                reason: format!("cannot parse DICOM file: {e}"),
-            })?;
+        let obj = open(p, true)?;
+        plane = check_pixel_size(&obj, p)?.unwrap_or(plane);
         let uid = text(&obj, tags::SERIES_INSTANCE_UID).unwrap_or_default();
         let desc = text(&obj, tags::SERIES_DESCRIPTION).unwrap_or_default();
         groups.entry(uid).or_default().push((p.clone(), desc));
@@ -110,6 +124,7 @@ pub fn read_series(dir: &Path, series: Option<&str>) -> Result<Volume, ImagingEr
         }
         None => groups.values().next().map(|v| v.as_slice()).unwrap_or(&[]),
     };
+    samples::voxel_count(dir, &[plane[1], plane[0], files.len()])?;
     let mut slices = Vec::with_capacity(files.len());
     for (p, _) in files {
         slices.push(read_slice(p)?);
@@ -127,6 +142,79 @@ fn has_preamble(p: &Path) -> bool {
 }
 
 type Obj = dicom_object::DefaultDicomObject;
+
+/// Parses a DICOM file (up to its pixel data when `header_only`), after checking its
+/// nesting depth, on a thread with a [`PARSE_STACK_BYTES`] stack.
+fn open(path: &Path, header_only: bool) -> Result<Obj, ImagingError> {
+    let fail = |reason: String| ImagingError::Dicom {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let bytes = std::fs::read(path).map_err(|e| ImagingError::io(path, e))?;
+    nesting::check_depth(path, &bytes, MAX_SEQUENCE_DEPTH)?;
+    let parse = || {
+        let mut options = OpenFileOptions::new().read_preamble(ReadPreamble::Always);
+        if header_only {
+            options = options.read_until(tags::PIXEL_DATA);
+        }
+        options
+            .from_reader(&bytes[..])
+            .map_err(|e| format!("cannot parse DICOM file: {e}"))
+    };
+    std::thread::scope(|scope| {
+        let handle = std::thread::Builder::new()
+            .name("dicom-parse".into())
+            .stack_size(PARSE_STACK_BYTES)
+            .spawn_scoped(scope, parse)
+            .map_err(|e| fail(format!("cannot start the parsing thread: {e}")))?;
+        match handle.join() {
+            Ok(parsed) => parsed.map_err(fail),
+            Err(_) => Err(fail(
+                "the DICOM parser failed on this file (corrupt data)".into(),
+            )),
+        }
+    })
+}
+
+/// Rows and Columns when the header gives them, checked against the file's size: the
+/// pixel data cannot be larger than the file.
+fn check_pixel_size(obj: &Obj, path: &Path) -> Result<Option<[usize; 2]>, ImagingError> {
+    let (Ok(rows), Ok(cols)) = (
+        uint(obj, path, tags::ROWS, "Rows"),
+        uint(obj, path, tags::COLUMNS, "Columns"),
+    ) else {
+        return Ok(None);
+    };
+    let bits = uint(obj, path, tags::BITS_ALLOCATED, "BitsAllocated").unwrap_or(8);
+    let len = std::fs::metadata(path)
+        .map_err(|e| ImagingError::io(path, e))?
+        .len() as usize;
+    let dims = [cols, rows, 1];
+    samples::voxel_count(path, &dims)?;
+    let bytes = cols.saturating_mul(rows).saturating_mul(bits.div_ceil(8));
+    samples::check_fits(path, &dims, bytes, len, false)?;
+    Ok(Some([rows, cols]))
+}
+
+/// RescaleSlope or RescaleIntercept, `default` when absent.
+fn rescale(obj: &Obj, path: &Path, tag: Tag, name: &str, default: f64) -> Result<f64, ImagingError> {
+    let Some(s) = text(obj, tag) else {
+        return Ok(default);
+    };
+    if s.is_empty() {
+        return Ok(default);
+    }
+    s.parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite())
+        .ok_or_else(|| ImagingError::Dicom {
+            path: path.to_path_buf(),
+            reason: format!(
+                "{name} ({:04X},{:04X}) is \"{s}\"; expected a finite decimal number",
+                tag.0, tag.1
+            ),
+        })
+}
 
 fn text(obj: &Obj, tag: Tag) -> Option<String> {
     obj.element_opt(tag)
@@ -174,10 +262,7 @@ fn uint(obj: &Obj, path: &Path, tag: Tag, name: &str) -> Result<usize, ImagingEr
 }
 
 fn read_slice(path: &Path) -> Result<Slice, ImagingError> {
-    let obj = dicom_object::open_file(path).map_err(|e| ImagingError::Dicom {
-        path: path.to_path_buf(),
-        reason: format!("cannot parse DICOM file: {e}"),
-    })?;
+    let obj = open(path, false)?;
     let ts = obj
         .meta()
         .transfer_syntax()
@@ -230,12 +315,8 @@ fn read_slice(path: &Path) -> Result<Slice, ImagingError> {
             ),
         });
     }
-    let slope = text(&obj, tags::RESCALE_SLOPE)
-        .and_then(|s| s.parse::<f64>().ok())
-        .unwrap_or(1.0);
-    let inter = text(&obj, tags::RESCALE_INTERCEPT)
-        .and_then(|s| s.parse::<f64>().ok())
-        .unwrap_or(0.0);
+    let slope = rescale(&obj, path, tags::RESCALE_SLOPE, "RescaleSlope", 1.0)?;
+    let inter = rescale(&obj, path, tags::RESCALE_INTERCEPT, "RescaleIntercept", 0.0)?;
     let row_dir = [iop[0], iop[1], iop[2]];
     let col_dir = [iop[3], iop[4], iop[5]];
     if (norm(row_dir) - 1.0).abs() > 1e-3

@@ -6,7 +6,10 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum ImagingError {
     /// The input path does not exist.
-    #[error("{path}: no such file or folder (expected a .nii/.nii.gz file or a DICOM folder)")]
+    #[error(
+        "{path}: no such file or folder (expected a .nii/.nii.gz or .nrrd/.nhdr file or a DICOM \
+         folder)"
+    )]
     NotFound { path: PathBuf },
     /// An operating-system error while reading or writing.
     #[error("{path}: {source}")]
@@ -17,7 +20,7 @@ pub enum ImagingError {
     },
     /// A gzip stream that is truncated or corrupt.
     #[error(
-        "{path}: corrupt or truncated gzip stream ({source}); expected a complete .nii.gz file"
+        "{path}: corrupt or truncated gzip stream ({source}); expected a complete gzip file"
     )]
     Gzip {
         path: PathBuf,
@@ -39,6 +42,40 @@ pub enum ImagingError {
         offset: usize,
         expected: usize,
         found: usize,
+    },
+    /// A NRRD header line that is not what the format requires.
+    #[error("{path}: line {line}, field `{field}`: {reason}")]
+    NrrdField {
+        path: PathBuf,
+        /// 1-based line number in the header.
+        line: usize,
+        field: String,
+        reason: String,
+    },
+    /// A NRRD header lacking what a volume needs, or not a NRRD header at all.
+    #[error("{path}: invalid NRRD header: {reason}")]
+    NrrdHeader { path: PathBuf, reason: String },
+    /// A header claiming more voxels than this reader accepts, or more data than the file
+    /// can hold.
+    #[error(
+        "{path}: the header declares {dims:?} = {voxels} voxels; {reason} (a corrupt header, \
+         or not the file it claims to be)"
+    )]
+    TooLarge {
+        path: PathBuf,
+        dims: Vec<usize>,
+        voxels: u128,
+        reason: String,
+    },
+    /// A voxel whose value is NaN or infinite (after rescaling and conversion to f32).
+    #[error(
+        "{path}: voxel {voxel:?} holds {value}, which is not a finite number (NaN and infinity \
+         are not accepted as CT values; the file is corrupt or its rescale slope/intercept is)"
+    )]
+    NonFiniteVoxel {
+        path: PathBuf,
+        voxel: [usize; 3],
+        value: f64,
     },
     /// A data type or encoding this reader does not handle.
     #[error("{path}: unsupported {what}")]

@@ -3,13 +3,17 @@
 //! Reading follows the NIfTI-1 standard: the sform when `sform_code > 0`, else the qform
 //! when `qform_code > 0`, else the voxel sizes alone (method 1); `scl_slope`/`scl_inter`
 //! are applied when the slope is non-zero. NIfTI world space is RAS; it is converted to
-//! DICOM LPS by negating x and y. Both byte orders are read.
+//! DICOM LPS by negating x and y. Both byte orders are read, and gzip streams of several
+//! members (as `pigz` writes) are read whole.
+//!
+//! Hostile headers are refused before anything is allocated: dimensions beyond
+//! [`crate::MAX_VOXELS`] or beyond what the file can hold, non-finite or degenerate
+//! geometry (NaN in the sform or quaternion, zero voxel sizes), a `vox_offset` inside the
+//! header or its extensions, and non-finite rescaling or voxel values.
 
-use std::io::Read;
 use std::path::Path;
 
-use flate2::read::GzDecoder;
-
+use crate::samples::{self, SampleType};
 use crate::{Affine, ImagingError, Volume};
 
 const HEADER_SIZE: usize = 348;
@@ -19,24 +23,48 @@ const HEADER_SIZE: usize = 348;
 /// # Errors
 /// [`ImagingError::Io`] when the file cannot be read, [`ImagingError::Gzip`] for a corrupt
 /// or truncated gzip stream, [`ImagingError::NiftiHeader`] for a header that is not
-/// NIfTI-1, [`ImagingError::TooLittleData`] when the data are shorter than the header's
-/// dimensions, [`ImagingError::Unsupported`] for data types other than 8/16/32-bit integers
-/// and 32/64-bit floats, for NIfTI-2 and for two-file (`.hdr`/`.img`) pairs.
+/// NIfTI-1, whose geometry is non-finite or degenerate, whose `scl_slope`/`scl_inter` are
+/// not finite, or whose `vox_offset` falls inside the header or its extensions,
+/// [`ImagingError::TooLarge`] when the dimensions exceed [`crate::MAX_VOXELS`] or what the
+/// file can hold, [`ImagingError::TooLittleData`] when the data are shorter than the
+/// header's dimensions, [`ImagingError::NonFiniteVoxel`] for a NaN or infinite voxel (or
+/// one beyond the f32 range), [`ImagingError::Unsupported`] for data types other than
+/// 8/16/32-bit integers and 32/64-bit floats, for NIfTI-2 and for two-file (`.hdr`/`.img`)
+/// pairs.
 pub fn read(path: &Path) -> Result<Volume, ImagingError> {
     let raw = std::fs::read(path).map_err(|e| ImagingError::io(path, e))?;
-    let bytes = if raw.len() >= 2 && raw[0] == 0x1f && raw[1] == 0x8b {
-        let mut out = Vec::with_capacity(raw.len() * 3);
-        GzDecoder::new(&raw[..])
-            .read_to_end(&mut out)
-            .map_err(|e| ImagingError::Gzip {
-                path: path.to_path_buf(),
-                source: e,
-            })?;
-        out
+    let gz = samples::is_gzip(&raw);
+    let head = if gz {
+        samples::gunzip(path, &raw, HEADER_SIZE + 4)?
+    } else {
+        raw[..raw.len().min(HEADER_SIZE + 4)].to_vec()
+    };
+    let h = parse_header(path, &head)?;
+    let nvox = samples::voxel_count(path, &h.dims)?;
+    let expected = nvox * h.ty.size();
+    let need = h.offset.saturating_add(expected);
+    samples::check_fits(path, &h.dims, need, raw.len(), gz)?;
+    let bytes = if gz {
+        samples::gunzip(path, &raw, need)?
     } else {
         raw
     };
-    parse(path, &bytes)
+    check_extensions(path, &bytes, h.offset, h.swap)?;
+    let found = bytes.len().saturating_sub(h.offset);
+    if found < expected {
+        return Err(ImagingError::TooLittleData {
+            path: path.to_path_buf(),
+            dims: h.dims,
+            bytes_per_voxel: h.ty.size(),
+            offset: h.offset,
+            expected,
+            found,
+        });
+    }
+    let src = &bytes[h.offset..h.offset + expected];
+    let data = samples::decode(src, h.ty, h.swap, h.slope, h.inter)
+        .map_err(|e| e.into_error(path, h.dims))?;
+    Volume::new(h.dims, data, h.affine)
 }
 
 fn header_err(path: &Path, reason: impl Into<String>) -> ImagingError {
@@ -63,12 +91,29 @@ impl Reader<'_> {
     fn i16(&self, at: usize) -> i16 {
         i16::from_le_bytes(self.bytes::<2>(at))
     }
+    fn i32(&self, at: usize) -> i32 {
+        i32::from_le_bytes(self.bytes::<4>(at))
+    }
     fn f32(&self, at: usize) -> f32 {
         f32::from_le_bytes(self.bytes::<4>(at))
     }
 }
 
-fn parse(path: &Path, b: &[u8]) -> Result<Volume, ImagingError> {
+/// What the header says about the voxels and their placement.
+struct Header {
+    dims: [usize; 3],
+    ty: SampleType,
+    /// Whether the file's byte order is the reverse of little-endian (it is big-endian).
+    swap: bool,
+    /// `vox_offset`, bytes.
+    offset: usize,
+    slope: f64,
+    inter: f64,
+    /// Voxel to LPS mm.
+    affine: Affine,
+}
+
+fn parse_header(path: &Path, b: &[u8]) -> Result<Header, ImagingError> {
     if b.len() < HEADER_SIZE {
         return Err(header_err(
             path,
@@ -101,6 +146,48 @@ fn parse(path: &Path, b: &[u8]) -> Result<Volume, ImagingError> {
     if magic != b"n+1\0" {
         return Err(header_err(path, "magic is not \"n+1\""));
     }
+    let dims = dimensions(path, &r)?;
+    let datatype = r.i16(70);
+    let ty = match datatype {
+        2 => SampleType::U8,
+        256 => SampleType::I8,
+        4 => SampleType::I16,
+        512 => SampleType::U16,
+        8 => SampleType::I32,
+        768 => SampleType::U32,
+        16 => SampleType::F32,
+        64 => SampleType::F64,
+        other => {
+            return Err(ImagingError::Unsupported {
+                path: path.to_path_buf(),
+                what: format!(
+                    "NIfTI datatype {other}; expected uint8, int8, int16, uint16, int32, \
+                     uint32, float32 or float64"
+                ),
+            })
+        }
+    };
+    let vox_offset = r.f32(108);
+    if !vox_offset.is_finite() || vox_offset < HEADER_SIZE as f32 {
+        return Err(header_err(
+            path,
+            format!("vox_offset = {vox_offset}, expected at least 352"),
+        ));
+    }
+    let (slope, inter) = rescale(path, &r)?;
+    Ok(Header {
+        dims,
+        ty,
+        swap,
+        offset: vox_offset as usize,
+        slope,
+        inter,
+        affine: world(path, &r)?,
+    })
+}
+
+/// `dim[1..=3]`, refusing further axes of more than one sample.
+fn dimensions(path: &Path, r: &Reader) -> Result<[usize; 3], ImagingError> {
     let ndim = r.i16(40);
     if !(1..=7).contains(&ndim) {
         return Err(header_err(path, format!("dim[0] = {ndim}, expected 1..7")));
@@ -130,55 +217,46 @@ fn parse(path: &Path, b: &[u8]) -> Result<Volume, ImagingError> {
             });
         }
     }
-    let datatype = r.i16(70);
-    let bpv = match datatype {
-        2 | 256 => 1,
-        4 | 512 => 2,
-        8 | 768 | 16 => 4,
-        64 => 8,
-        other => {
-            return Err(ImagingError::Unsupported {
-                path: path.to_path_buf(),
-                what: format!(
-                    "NIfTI datatype {other}; expected uint8, int8, int16, uint16, int32, \
-                     uint32, float32 or float64"
-                ),
-            })
-        }
-    };
-    let pixdim: Vec<f64> = (0..8).map(|a| r.f32(76 + 4 * a) as f64).collect();
-    let vox_offset = r.f32(108);
-    if !vox_offset.is_finite() || vox_offset < HEADER_SIZE as f32 {
+    Ok(dims)
+}
+
+/// `scl_slope`, `scl_inter`: `(1, 0)` when the slope is 0 (no scaling).
+fn rescale(path: &Path, r: &Reader) -> Result<(f64, f64), ImagingError> {
+    let (slope, inter) = (r.f32(112) as f64, r.f32(116) as f64);
+    if slope == 0.0 {
+        return Ok((1.0, 0.0));
+    }
+    if !slope.is_finite() || !inter.is_finite() {
         return Err(header_err(
             path,
-            format!("vox_offset = {vox_offset}, expected at least 352"),
+            format!(
+                "scl_slope = {slope}, scl_inter = {inter}: not finite numbers, so every voxel \
+                 would be non-finite; expected a finite slope (0 for no scaling) and intercept"
+            ),
         ));
     }
-    let offset = vox_offset as usize;
-    let nvox = dims[0] * dims[1] * dims[2];
-    let expected = nvox * bpv;
-    let found = b.len().saturating_sub(offset);
-    if found < expected {
-        return Err(ImagingError::TooLittleData {
-            path: path.to_path_buf(),
-            dims,
-            bytes_per_voxel: bpv,
-            offset,
-            expected,
-            found,
-        });
-    }
-    let mut slope = r.f32(112) as f64;
-    let mut inter = r.f32(116) as f64;
-    if slope == 0.0 || !slope.is_finite() {
-        slope = 1.0;
-        inter = 0.0;
-    }
-    if !inter.is_finite() {
-        inter = 0.0;
-    }
-    let qform_code = r.i16(252);
-    let sform_code = r.i16(254);
+    Ok((slope, inter))
+}
+
+/// The voxel-to-LPS affine: sform, else qform, else voxel sizes; non-finite or degenerate
+/// geometry is an error.
+fn world(path: &Path, r: &Reader) -> Result<Affine, ImagingError> {
+    let pixdim: Vec<f64> = (0..8).map(|a| r.f32(76 + 4 * a) as f64).collect();
+    let sizes = [pixdim[1], pixdim[2], pixdim[3]];
+    let check_sizes = |form: &str| {
+        if sizes.iter().all(|&d| d.is_finite() && d > 0.0) {
+            Ok(())
+        } else {
+            Err(header_err(
+                path,
+                format!(
+                    "pixdim[1..=3] = {sizes:?}: the {form} needs positive, finite voxel sizes \
+                     in mm"
+                ),
+            ))
+        }
+    };
+    let (qform_code, sform_code) = (r.i16(252), r.i16(254));
     let ras = if sform_code > 0 {
         let mut m = [[0.0; 4]; 3];
         for row in 0..3 {
@@ -186,20 +264,32 @@ fn parse(path: &Path, b: &[u8]) -> Result<Volume, ImagingError> {
                 m[row][c] = r.f32(280 + 16 * row + 4 * c) as f64;
             }
         }
+        if m.iter().flatten().any(|x| !x.is_finite()) {
+            return Err(header_err(
+                path,
+                format!("the sform (srow_x, srow_y, srow_z) {m:?} holds non-finite numbers"),
+            ));
+        }
         Affine { m }
     } else if qform_code > 0 {
         let q = [r.f32(256), r.f32(260), r.f32(264)].map(|x| x as f64);
         let off = [r.f32(268), r.f32(272), r.f32(276)].map(|x| x as f64);
+        if q.iter().chain(&off).any(|x| !x.is_finite()) {
+            return Err(header_err(
+                path,
+                format!(
+                    "the qform (quatern_b/c/d {q:?}, qoffset {off:?}) holds non-finite numbers"
+                ),
+            ));
+        }
+        check_sizes("qform")?;
         let qfac = if pixdim[0] < 0.0 { -1.0 } else { 1.0 };
-        quatern_to_affine(q, off, [pixdim[1], pixdim[2], pixdim[3]], qfac)
+        quatern_to_affine(q, off, sizes, qfac)
     } else {
+        check_sizes("voxel-size geometry (no sform or qform)")?;
         let mut m = [[0.0; 4]; 3];
         for a in 0..3 {
-            m[a][a] = if pixdim[a + 1] > 0.0 {
-                pixdim[a + 1]
-            } else {
-                1.0
-            };
+            m[a][a] = sizes[a];
         }
         Affine { m }
     };
@@ -211,45 +301,68 @@ fn parse(path: &Path, b: &[u8]) -> Result<Volume, ImagingError> {
     if affine.inverse().is_none() {
         return Err(header_err(
             path,
-            "the voxel-to-world matrix is singular (zero voxel size?)",
+            "the voxel-to-world matrix is singular (zero voxel size or parallel axes)",
         ));
     }
-    let src = &b[offset..offset + expected];
-    let data = decode(src, datatype, swap, slope, inter);
-    Volume::new(dims, data, affine)
+    Ok(affine)
 }
 
-fn decode(src: &[u8], datatype: i16, swap: bool, slope: f64, inter: f64) -> Vec<f32> {
-    macro_rules! conv {
-        ($t:ty, $n:expr) => {
-            src.chunks_exact($n)
-                .map(|c| {
-                    let mut a = [0u8; $n];
-                    a.copy_from_slice(c);
-                    if swap {
-                        a.reverse();
-                    }
-                    (<$t>::from_le_bytes(a) as f64 * slope + inter) as f32
-                })
-                .collect()
-        };
+/// Checks that the voxel data at `offset` do not begin inside the header's extensions:
+/// with the extension flag (byte 348) set, each extension's `esize` (a multiple of 16) must
+/// end at or before `vox_offset`.
+fn check_extensions(path: &Path, b: &[u8], offset: usize, swap: bool) -> Result<(), ImagingError> {
+    let flag = b.get(HEADER_SIZE).copied().unwrap_or(0);
+    if flag == 0 {
+        return Ok(());
     }
-    match datatype {
-        2 => conv!(u8, 1),
-        256 => conv!(i8, 1),
-        4 => conv!(i16, 2),
-        512 => conv!(u16, 2),
-        8 => conv!(i32, 4),
-        768 => conv!(u32, 4),
-        16 => conv!(f32, 4),
-        _ => conv!(f64, 8),
+    if offset < HEADER_SIZE + 4 {
+        return Err(header_err(
+            path,
+            format!(
+                "vox_offset = {offset}, but byte 348 says extensions follow the header; \
+                 expected vox_offset at least 352 plus the extensions"
+            ),
+        ));
     }
+    let r = Reader { b, swap };
+    let mut at = HEADER_SIZE + 4;
+    while at + 8 <= offset && at + 8 <= b.len() {
+        let esize = r.i32(at);
+        if esize < 16 || esize % 16 != 0 {
+            return Err(header_err(
+                path,
+                format!(
+                    "the extension at byte {at} has esize {esize}; expected a multiple of 16, \
+                     at least 16"
+                ),
+            ));
+        }
+        at += esize as usize;
+        if at > offset {
+            return Err(header_err(
+                path,
+                format!(
+                    "the extension ends at byte {at}, past vox_offset = {offset}: the voxel \
+                     data would begin inside it"
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
-/// The NIfTI-1 qform: rotation from the quaternion (b, c, d), voxel sizes, qfac.
+/// The NIfTI-1 qform: rotation from the quaternion (b, c, d), voxel sizes (mm, positive),
+/// qfac. As in the reference implementation, a quaternion of norm above 1 is normalised.
 fn quatern_to_affine(q: [f64; 3], off: [f64; 3], d: [f64; 3], qfac: f64) -> Affine {
-    let [b, c, dd] = q;
-    let a = (1.0 - (b * b + c * c + dd * dd)).max(0.0).sqrt();
+    let [mut b, mut c, mut dd] = q;
+    let mut a = 1.0 - (b * b + c * c + dd * dd);
+    if a < 1e-7 {
+        let s = 1.0 / (b * b + c * c + dd * dd).sqrt();
+        (b, c, dd) = (b * s, c * s, dd * s);
+        a = 0.0;
+    } else {
+        a = a.sqrt();
+    }
     let r = [
         [
             a * a + b * b - c * c - dd * dd,
@@ -267,11 +380,7 @@ fn quatern_to_affine(q: [f64; 3], off: [f64; 3], d: [f64; 3], qfac: f64) -> Affi
             a * a + dd * dd - c * c - b * b,
         ],
     ];
-    let s = [
-        if d[0] > 0.0 { d[0] } else { 1.0 },
-        if d[1] > 0.0 { d[1] } else { 1.0 },
-        qfac * if d[2] > 0.0 { d[2] } else { 1.0 },
-    ];
+    let s = [d[0], d[1], qfac * d[2]];
     let mut m = [[0.0; 4]; 3];
     for row in 0..3 {
         for col in 0..3 {
