@@ -197,7 +197,13 @@ fn check_pixel_size(obj: &Obj, path: &Path) -> Result<Option<[usize; 2]>, Imagin
 }
 
 /// RescaleSlope or RescaleIntercept, `default` when absent.
-fn rescale(obj: &Obj, path: &Path, tag: Tag, name: &str, default: f64) -> Result<f64, ImagingError> {
+fn rescale(
+    obj: &Obj,
+    path: &Path,
+    tag: Tag,
+    name: &str,
+    default: f64,
+) -> Result<f64, ImagingError> {
     let Some(s) = text(obj, tag) else {
         return Ok(default);
     };

@@ -19,9 +19,7 @@ pub enum ImagingError {
         source: std::io::Error,
     },
     /// A gzip stream that is truncated or corrupt.
-    #[error(
-        "{path}: corrupt or truncated gzip stream ({source}); expected a complete gzip file"
-    )]
+    #[error("{path}: corrupt or truncated gzip stream ({source}); expected a complete gzip file")]
     Gzip {
         path: PathBuf,
         #[source]

@@ -57,9 +57,9 @@ pub fn read_volume(path: &std::path::Path, series: Option<&str>) -> Result<Volum
             path: path.to_path_buf(),
         });
     }
-    let by_name = path.extension().is_some_and(|e| {
-        e.eq_ignore_ascii_case("nrrd") || e.eq_ignore_ascii_case("nhdr")
-    });
+    let by_name = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("nrrd") || e.eq_ignore_ascii_case("nhdr"));
     if by_name || starts_with_nrrd_magic(path)? {
         nrrd::read(path)
     } else {

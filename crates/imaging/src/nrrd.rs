@@ -44,13 +44,7 @@ pub fn read(path: &Path) -> Result<Volume, ImagingError> {
     let size = h.ty.size();
     let data = match &h.data {
         DataFiles::Attached => {
-            samples::check_fits(
-                path,
-                &dims,
-                nvox * size,
-                bytes.len() - h.end,
-                h.gzip,
-            )?;
+            samples::check_fits(path, &dims, nvox * size, bytes.len() - h.end, h.gzip)?;
             payload(path, &h, &bytes[h.end..], dims, nvox * size)?
         }
         DataFiles::Detached(files) => {
@@ -192,7 +186,10 @@ fn parse_header(path: &Path, b: &[u8]) -> Result<Header, ImagingError> {
             "type" => ty = Some(sample_type(value).ok_or_else(|| err(type_reason(value)))?),
             "dimension" => dimension = Some((n, uint(value).ok_or_else(|| err(num(value)))?)),
             "sizes" => {
-                let s = value.split_whitespace().map(uint).collect::<Option<Vec<_>>>();
+                let s = value
+                    .split_whitespace()
+                    .map(uint)
+                    .collect::<Option<Vec<_>>>();
                 match s {
                     Some(s) if !s.is_empty() && !s.contains(&0) => sizes = Some((n, s)),
                     _ => return Err(err(format!("`{value}`: expected positive integers"))),
@@ -315,10 +312,16 @@ fn sample_type(value: &str) -> Option<SampleType> {
         }
         "int" | "signed int" | "int32" | "int32_t" => SampleType::I32,
         "uint" | "unsigned int" | "uint32" | "uint32_t" => SampleType::U32,
-        "longlong" | "long long" | "long long int" | "signed long long"
-        | "signed long long int" | "int64" | "int64_t" => SampleType::I64,
-        "ulonglong" | "unsigned long long" | "unsigned long long int" | "uint64"
-        | "uint64_t" => SampleType::U64,
+        "longlong"
+        | "long long"
+        | "long long int"
+        | "signed long long"
+        | "signed long long int"
+        | "int64"
+        | "int64_t" => SampleType::I64,
+        "ulonglong" | "unsigned long long" | "unsigned long long int" | "uint64" | "uint64_t" => {
+            SampleType::U64
+        }
         "float" => SampleType::F32,
         "double" => SampleType::F64,
         _ => return None,
@@ -371,7 +374,9 @@ fn directions(s: &str) -> Result<Vec<Option<[f64; 3]>>, String> {
             out.push(None);
             rest = r.trim_start();
         } else if rest.starts_with('(') {
-            let close = rest.find(')').ok_or_else(|| format!("`{s}`: unclosed `(`"))?;
+            let close = rest
+                .find(')')
+                .ok_or_else(|| format!("`{s}`: unclosed `(`"))?;
             out.push(Some(vector(&rest[..=close])?));
             rest = rest[close + 1..].trim_start();
         } else {
@@ -610,7 +615,9 @@ fn payload(
         Cow::Borrowed(b)
     };
     let start = if h.byte_skip == -1 {
-        data.len().checked_sub(bytes).ok_or_else(|| short(0, data.len()))?
+        data.len()
+            .checked_sub(bytes)
+            .ok_or_else(|| short(0, data.len()))?
     } else {
         skip
     };

@@ -115,7 +115,9 @@ pub(crate) fn decode(
 /// # Errors
 /// [`ImagingError::TooLarge`] when the product exceeds [`MAX_VOXELS`].
 pub(crate) fn voxel_count(path: &Path, dims: &[usize]) -> Result<usize, ImagingError> {
-    let voxels = dims.iter().fold(1u128, |acc, &d| acc.saturating_mul(d as u128));
+    let voxels = dims
+        .iter()
+        .fold(1u128, |acc, &d| acc.saturating_mul(d as u128));
     if voxels > MAX_VOXELS {
         return Err(ImagingError::TooLarge {
             path: path.to_path_buf(),
@@ -145,7 +147,9 @@ pub(crate) fn check_fits(
         stored as u128
     };
     if bytes as u128 > room {
-        let voxels = dims.iter().fold(1u128, |acc, &d| acc.saturating_mul(d as u128));
+        let voxels = dims
+            .iter()
+            .fold(1u128, |acc, &d| acc.saturating_mul(d as u128));
         return Err(ImagingError::TooLarge {
             path: path.to_path_buf(),
             dims: dims.to_vec(),

@@ -1,11 +1,45 @@
 //! Files written by the tools users have: NIfTI by nibabel, DICOM by pydicom. Read with
 //! the right HU and the right patient (LPS) coordinates.
+//!
+//! Each check runs twice: on the files committed in `tests/fixtures/` (written once by the
+//! scripts in `tests/py/`; always run), and on files the scripts write now (run when
+//! `python3` has nibabel, pydicom and numpy; skipped with one line otherwise, and a failure
+//! when `CI` is `true`).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use maxillo_imaging::{dicom, nifti, ImagingError};
 
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(name)
+}
+
+fn read_json(path: &Path) -> serde_like::Json {
+    serde_like::parse(&std::fs::read_to_string(path).unwrap())
+}
+
+/// Whether `python3` can import the packages the scripts need; when it cannot, prints one
+/// line saying the live test is skipped, or fails when `CI` is `true`.
+fn python_ready(test: &str) -> bool {
+    let ok = Command::new("python3")
+        .args(["-c", "import nibabel, pydicom, numpy"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "{test}: CI must have python3 with nibabel, pydicom and numpy \
+             (python3 -m pip install nibabel pydicom numpy)"
+        );
+        println!("skipped {test}: python3 with nibabel, pydicom and numpy not found");
+    }
+    ok
+}
+
+/// Runs a script writing into `dir`; its one-line JSON output.
 fn python(script: &str, dir: &Path, extra: &[&str]) -> serde_like::Json {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/py")
@@ -15,10 +49,10 @@ fn python(script: &str, dir: &Path, extra: &[&str]) -> serde_like::Json {
         .arg(dir)
         .args(extra)
         .output()
-        .expect("python3 runs (CI installs nibabel, pydicom and numpy)");
+        .unwrap();
     assert!(
         out.status.success(),
-        "{script} failed (python3 -m pip install nibabel pydicom numpy): {}",
+        "{script} failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
     serde_like::parse(&String::from_utf8_lossy(&out.stdout))
@@ -133,12 +167,9 @@ fn close(a: [f64; 3], b: [f64; 3], tol: f64) -> bool {
     (0..3).all(|k| (a[k] - b[k]).abs() < tol)
 }
 
-#[test]
-fn nibabel_sform_and_qform_files() {
-    let dir = tempfile::tempdir().unwrap();
-    let geo = python("write_nifti.py", dir.path(), &[]);
+fn check_nibabel_files(dir: &Path, geo: &serde_like::Json) {
     for (file, key) in [("sform.nii.gz", "sform"), ("qform.nii", "qform")] {
-        let vol = nifti::read(&dir.path().join(file)).unwrap();
+        let vol = nifti::read(&dir.join(file)).unwrap();
         assert_eq!(vol.dims, [5, 4, 3], "{file}");
         let ras = geo.get(key);
         for (i, j, k) in [(0, 0, 0), (4, 0, 0), (0, 3, 0), (1, 2, 2), (4, 3, 2)] {
@@ -160,11 +191,8 @@ fn nibabel_sform_and_qform_files() {
     }
 }
 
-#[test]
-fn pydicom_series_with_shuffled_files() {
-    let dir = tempfile::tempdir().unwrap();
-    let geo = python("write_dicom.py", dir.path(), &[]);
-    let vol = dicom::read_series(dir.path(), None).unwrap();
+fn check_pydicom_series(dir: &Path, geo: &serde_like::Json) {
+    let vol = dicom::read_series(dir, None).unwrap();
     assert_eq!(vol.dims, [5, 4, 3]);
     let (o, rd, cd, n) = (
         geo.get("origin").vec(),
@@ -193,11 +221,8 @@ fn pydicom_series_with_shuffled_files() {
     }
 }
 
-#[test]
-fn pydicom_two_series_must_be_chosen() {
-    let dir = tempfile::tempdir().unwrap();
-    python("write_dicom.py", dir.path(), &["--second-series"]);
-    match dicom::read_series(dir.path(), None) {
+fn check_two_series(dir: &Path) {
+    match dicom::read_series(dir, None) {
         Err(ImagingError::SeveralSeries { series, .. }) => {
             assert_eq!(series.len(), 2);
             assert!(series
@@ -206,20 +231,65 @@ fn pydicom_two_series_must_be_chosen() {
         }
         other => panic!("expected SeveralSeries, got {other:?}"),
     }
-    let vol = dicom::read_series(dir.path(), Some("1.2.826.0.1.3680043.8.498.2")).unwrap();
+    let vol = dicom::read_series(dir, Some("1.2.826.0.1.3680043.8.498.2")).unwrap();
     assert!((vol.get(0, 0, 0) as f64 - (5.0 - 1024.0)).abs() < 1e-3);
     assert!(matches!(
-        dicom::read_series(dir.path(), Some("9.9")),
+        dicom::read_series(dir, Some("9.9")),
         Err(ImagingError::SeriesNotFound { .. })
     ));
 }
 
-#[test]
-fn pydicom_missing_slice_is_reported() {
-    let dir = tempfile::tempdir().unwrap();
-    python("write_dicom.py", dir.path(), &["--missing"]);
-    let err = dicom::read_series(dir.path(), None).unwrap_err();
+fn check_missing_slice(dir: &Path) {
+    let err = dicom::read_series(dir, None).unwrap_err();
     let msg = err.to_string();
     assert!(matches!(err, ImagingError::IrregularSeries { .. }), "{msg}");
     assert!(msg.contains("missing"), "{msg}");
+}
+
+#[test]
+fn nibabel_sform_and_qform_fixtures() {
+    let dir = fixture("nibabel");
+    check_nibabel_files(&dir, &read_json(&dir.join("geometry.json")));
+}
+
+#[test]
+fn pydicom_series_fixture_with_shuffled_files() {
+    let dir = fixture("pydicom/series");
+    check_pydicom_series(&dir, &read_json(&dir.join("geometry.json")));
+}
+
+#[test]
+fn pydicom_fixture_with_two_series_must_be_chosen() {
+    check_two_series(&fixture("pydicom/two_series"));
+}
+
+#[test]
+fn pydicom_fixture_with_a_missing_slice_is_reported() {
+    check_missing_slice(&fixture("pydicom/missing"));
+}
+
+#[test]
+fn nibabel_live_sform_and_qform_files() {
+    if !python_ready("nibabel_live_sform_and_qform_files") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let geo = python("write_nifti.py", dir.path(), &[]);
+    check_nibabel_files(dir.path(), &geo);
+}
+
+#[test]
+fn pydicom_live_series() {
+    if !python_ready("pydicom_live_series") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let geo = python("write_dicom.py", dir.path(), &[]);
+    check_pydicom_series(dir.path(), &geo);
+    let two = tempfile::tempdir().unwrap();
+    python("write_dicom.py", two.path(), &["--second-series"]);
+    check_two_series(two.path());
+    let missing = tempfile::tempdir().unwrap();
+    python("write_dicom.py", missing.path(), &["--missing"]);
+    check_missing_slice(missing.path());
 }

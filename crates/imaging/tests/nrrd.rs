@@ -46,7 +46,10 @@ fn headsq_real_ct_reads_as_a_head() {
     let (soft, bone) = (frac(500.0), frac(1150.0));
     println!("headsq fraction above 500: {soft:.3}, above 1150: {bone:.3}");
     assert!(soft > 0.1 && soft < 0.8, "fraction above skin level {soft}");
-    assert!(bone > 0.005 && bone < soft, "fraction above bone level {bone}");
+    assert!(
+        bone > 0.005 && bone < soft,
+        "fraction above bone level {bone}"
+    );
     // Slice 1 (k = 0) cuts the head at the orbits, slice 93 the neck below the chin: the
     // neck's cross-section is the smaller.
     let tissue = |k: usize| {
@@ -54,7 +57,10 @@ fn headsq_real_ct_reads_as_a_head() {
             .filter(|&l| vol.data[k * 128 * 128 + l] > 500.0)
             .count()
     };
-    println!("headsq voxels above 500: {:?}", [0, 23, 46, 69, 92].map(tissue));
+    println!(
+        "headsq voxels above 500: {:?}",
+        [0, 23, 46, 69, 92].map(tissue)
+    );
     assert!(tissue(92) < tissue(0), "{} vs {}", tissue(92), tissue(0));
 
     let skin = marching_cubes(&vol, 500.0).largest_components(1);
@@ -70,15 +76,24 @@ fn headsq_real_ct_reads_as_a_head() {
     // A head: 120 mm across or more, within the 204.8 mm field of view and the 138 mm of
     // slices (plus the padding layer that closes the surface at the grid's border).
     for a in 0..2 {
-        assert!(size[a] > 120.0 && size[a] < 204.8 + 2.0 * 1.6, "box {size:?}");
+        assert!(
+            size[a] > 120.0 && size[a] < 204.8 + 2.0 * 1.6,
+            "box {size:?}"
+        );
     }
-    assert!(size[2] > 100.0 && size[2] < 138.0 + 2.0 * 1.5, "box {size:?}");
+    assert!(
+        size[2] > 100.0 && size[2] < 138.0 + 2.0 * 1.5,
+        "box {size:?}"
+    );
     // The head's volume within the slab: 1.5 to 6 litres; area of that order too.
     assert!(volume > 1.5e6 && volume < 6e6, "volume {volume} mm^3");
     assert!(area > 4e4 && area < 3e5, "area {area} mm^2");
     // Closed (marching cubes pads the border) and of modest genus: sinuses, ears, nose.
     assert_eq!(skin.edge_stats().boundary, 0);
-    assert!(chi % 2 == 0 && chi <= 2 && chi > -200, "Euler characteristic {chi}");
+    assert!(
+        chi % 2 == 0 && chi <= 2 && chi > -200,
+        "Euler characteristic {chi}"
+    );
 }
 
 /// Voxel (i, j, k) of the synthetic volumes holds `i + 10 j + 100 k - 50` (so values,
@@ -95,7 +110,11 @@ fn samples_i16(big: bool) -> Vec<u8> {
         for j in 0..DIMS[1] {
             for i in 0..DIMS[0] {
                 let v = value(i, j, k) as i16;
-                out.extend_from_slice(&if big { v.to_be_bytes() } else { v.to_le_bytes() });
+                out.extend_from_slice(&if big {
+                    v.to_be_bytes()
+                } else {
+                    v.to_le_bytes()
+                });
             }
         }
     }
@@ -161,7 +180,10 @@ fn detached_list_in_ras_space_is_converted_to_lps() {
     check_values(&vol);
     // RAS (x, y, z) is LPS (-x, -y, z).
     assert_eq!(vol.position(0, 0, 0), [10.0, -20.0, 30.0]);
-    assert_eq!(vol.position(1, 1, 1), [10.0 - 0.5, -20.0 - 0.75, 30.0 + 2.5]);
+    assert_eq!(
+        vol.position(1, 1, 1),
+        [10.0 - 0.5, -20.0 - 0.75, 30.0 + 2.5]
+    );
 }
 
 #[test]
@@ -236,17 +258,32 @@ fn malformed_headers_name_the_line_and_field() {
     };
     let cases = [
         (base("type: complex"), "line 8, field `type`"),
-        (base("space directions: (1,0,0) (0,1) (0,0,1)"), "space directions"),
-        (base("space directions: (1,0,0) (2,0,0) (0,0,1)"), "degenerate"),
+        (
+            base("space directions: (1,0,0) (0,1) (0,0,1)"),
+            "space directions",
+        ),
+        (
+            base("space directions: (1,0,0) (2,0,0) (0,0,1)"),
+            "degenerate",
+        ),
         (base("space origin: (nan,0,0)"), "space origin"),
         (base("byte skip: -2"), "byte skip"),
         (base("encoding: bzip2"), "bzip2"),
         (base("space: 3D-left-handed"), "3D-left-handed"),
         (base("sizes: 4 3"), "2 sizes"),
-        ("NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\nencoding: raw\n\n".into(), "endian"),
-        ("NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\nendian: little\nencoding: raw\n\n"
-            .into(), "voxel size is unknown"),
-        ("NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2 5\n\n".into(), "4 sizes"),
+        (
+            "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\nencoding: raw\n\n".into(),
+            "endian",
+        ),
+        (
+            "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2\nendian: little\nencoding: raw\n\n"
+                .into(),
+            "voxel size is unknown",
+        ),
+        (
+            "NRRD0004\ntype: short\ndimension: 3\nsizes: 4 3 2 5\n\n".into(),
+            "4 sizes",
+        ),
         ("P5 not a nrrd\n".into(), "magic"),
         (base("sizes: 40 30 20"), "file holds only"),
     ];
