@@ -49,7 +49,7 @@ fn nifti_float_nan_and_infinite_voxels_are_errors() {
 #[test]
 fn nifti_float64_beyond_the_f32_range_is_an_error() {
     let image = common::nifti_image();
-    let mut v = vec![0.0f64; 24];
+    let mut v = [0.0f64; 24];
     v[7] = 1e300;
     let s: Vec<u8> = v.iter().flat_map(|x| x.to_le_bytes()).collect();
     let msg = read_err("big.nii", &common::with_samples(&image, 64, 64, &s));
