@@ -16,6 +16,7 @@
 
 mod nesting;
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -25,7 +26,7 @@ use dicom_dictionary_std::tags;
 use dicom_object::file::ReadPreamble;
 use dicom_object::{FileMetaTableBuilder, InMemDicomObject, OpenFileOptions};
 
-use crate::samples;
+use crate::samples::{self, SampleType};
 use crate::volume::norm;
 use crate::{Affine, ImagingError, Volume};
 
@@ -340,71 +341,14 @@ fn read_slice(path: &Path) -> Result<Slice, ImagingError> {
             reason: format!("PixelSpacing {ps:?}; expected two positive values in mm"),
         });
     }
-    let pixel = obj
-        .element(tags::PIXEL_DATA)
-        .map_err(|_| ImagingError::Dicom {
-            path: path.to_path_buf(),
-            reason: "no PixelData".into(),
-        })?;
-    let n = rows * cols;
-    let bad_len = |found: usize| ImagingError::Dicom {
-        path: path.to_path_buf(),
-        reason: format!("PixelData holds {found} samples; Rows x Columns = {rows} x {cols} = {n}"),
+    let format = PixelFormat {
+        rows,
+        cols,
+        bits,
+        signed,
+        big_endian,
     };
-    let scale = |x: f64| (x * slope + inter) as f32;
-    let values: Vec<f32> = match pixel.value().primitive() {
-        Some(PrimitiveValue::U8(b)) if bits == 16 => {
-            if b.len() < 2 * n {
-                return Err(bad_len(b.len() / 2));
-            }
-            b.chunks_exact(2)
-                .take(n)
-                .map(|c| {
-                    let raw = if big_endian {
-                        [c[1], c[0]]
-                    } else {
-                        [c[0], c[1]]
-                    };
-                    let v = if signed {
-                        i16::from_le_bytes(raw) as f64
-                    } else {
-                        u16::from_le_bytes(raw) as f64
-                    };
-                    scale(v)
-                })
-                .collect()
-        }
-        Some(PrimitiveValue::U8(b)) => {
-            if b.len() < n {
-                return Err(bad_len(b.len()));
-            }
-            b.iter()
-                .take(n)
-                .map(|&x| scale(if signed { x as i8 as f64 } else { x as f64 }))
-                .collect()
-        }
-        Some(PrimitiveValue::U16(v)) => {
-            if v.len() < n {
-                return Err(bad_len(v.len()));
-            }
-            v.iter()
-                .take(n)
-                .map(|&x| scale(if signed { x as i16 as f64 } else { x as f64 }))
-                .collect()
-        }
-        Some(PrimitiveValue::I16(v)) => {
-            if v.len() < n {
-                return Err(bad_len(v.len()));
-            }
-            v.iter().take(n).map(|&x| scale(x as f64)).collect()
-        }
-        _ => {
-            return Err(ImagingError::Unsupported {
-                path: path.to_path_buf(),
-                what: "PixelData encoding (encapsulated or not a native OB/OW value)".into(),
-            })
-        }
-    };
+    let values = pixel_values(&obj, path, format, slope, inter)?;
     Ok(Slice {
         path: path.to_path_buf(),
         position: [position[0], position[1], position[2]],
@@ -415,6 +359,72 @@ fn read_slice(path: &Path) -> Result<Slice, ImagingError> {
         cols,
         values,
     })
+}
+
+/// How a slice stores its pixels.
+#[derive(Clone, Copy)]
+struct PixelFormat {
+    rows: usize,
+    cols: usize,
+    /// BitsAllocated: 8 or 16.
+    bits: usize,
+    signed: bool,
+    big_endian: bool,
+}
+
+/// The slice's Rows x Columns pixels, rescaled: `stored * slope + inter`, as f32.
+fn pixel_values(
+    obj: &Obj,
+    path: &Path,
+    f: PixelFormat,
+    slope: f64,
+    inter: f64,
+) -> Result<Vec<f32>, ImagingError> {
+    let pixel = obj
+        .element(tags::PIXEL_DATA)
+        .map_err(|_| ImagingError::Dicom {
+            path: path.to_path_buf(),
+            reason: "no PixelData".into(),
+        })?;
+    let n = f.rows * f.cols;
+    let ty = match (f.bits, f.signed) {
+        (16, true) => SampleType::I16,
+        (16, false) => SampleType::U16,
+        (_, true) => SampleType::I8,
+        (_, false) => SampleType::U8,
+    };
+    // Words the parser has already put in host order are re-encoded little-endian.
+    let (bytes, big_endian) = match pixel.value().primitive() {
+        Some(PrimitiveValue::U8(b)) => (Cow::Borrowed(&b[..]), f.big_endian),
+        Some(PrimitiveValue::U16(v)) if f.bits == 16 => (
+            Cow::Owned(v.iter().flat_map(|x| x.to_le_bytes()).collect()),
+            false,
+        ),
+        Some(PrimitiveValue::I16(v)) if f.bits == 16 => (
+            Cow::Owned(v.iter().flat_map(|x| x.to_le_bytes()).collect()),
+            false,
+        ),
+        _ => {
+            return Err(ImagingError::Unsupported {
+                path: path.to_path_buf(),
+                what: "PixelData encoding (encapsulated or not a native OB/OW value)".into(),
+            })
+        }
+    };
+    let size = ty.size();
+    if bytes.len() < n * size {
+        return Err(ImagingError::Dicom {
+            path: path.to_path_buf(),
+            reason: format!(
+                "PixelData holds {} samples; Rows x Columns = {} x {} = {n}",
+                bytes.len() / size,
+                f.rows,
+                f.cols
+            ),
+        });
+    }
+    samples::decode(&bytes[..n * size], ty, big_endian, slope, inter)
+        .map_err(|e| e.into_error(path, [f.cols, f.rows, 1]))
 }
 
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {

@@ -43,7 +43,12 @@ pub fn read(path: &Path) -> Result<Volume, ImagingError> {
     let nvox = samples::voxel_count(path, &h.dims)?;
     let expected = nvox * h.ty.size();
     let need = h.offset.saturating_add(expected);
-    samples::check_fits(path, &h.dims, need, raw.len(), gz)?;
+    if gz {
+        samples::check_fits(path, &h.dims, need, raw.len(), true)?;
+    } else {
+        let room = raw.len().saturating_sub(h.offset);
+        samples::check_fits(path, &h.dims, expected, room, false)?;
+    }
     let bytes = if gz {
         samples::gunzip(path, &raw, need)?
     } else {

@@ -169,69 +169,25 @@ fn parse_header(path: &Path, b: &[u8]) -> Result<Header, ImagingError> {
         subdim: None,
         end: end.unwrap_or(b.len()),
     };
-    let (mut ty, mut dimension, mut sizes, mut encoding) = (None, None, None, None);
+    let mut req = Required::default();
     let mut rest = lines.iter().skip(1);
     while let Some((n, text)) = rest.next() {
-        let n = *n;
         let pair = text.find(":=");
-        if text.starts_with('#') || pair.is_some_and(|p| text.find(": ").is_none_or(|q| p < q)) {
+        if text.starts_with('#') || pair.is_some_and(|p| text.find(':').is_none_or(|q| p <= q)) {
             continue;
         }
-        let Some((key, value)) = text.split_once(": ") else {
-            return Err(field_err(path, n, text, "expected `field: value`"));
+        let Some((key, value)) = text.split_once(':') else {
+            return Err(field_err(path, *n, text, "expected `field: value`"));
         };
-        let (key, value) = (key.trim().to_ascii_lowercase(), value.trim());
-        let err = |reason: String| field_err(path, n, &key, reason);
-        match key.as_str() {
-            "type" => ty = Some(sample_type(value).ok_or_else(|| err(type_reason(value)))?),
-            "dimension" => dimension = Some((n, uint(value).ok_or_else(|| err(num(value)))?)),
-            "sizes" => {
-                let s = value
-                    .split_whitespace()
-                    .map(uint)
-                    .collect::<Option<Vec<_>>>();
-                match s {
-                    Some(s) if !s.is_empty() && !s.contains(&0) => sizes = Some((n, s)),
-                    _ => return Err(err(format!("`{value}`: expected positive integers"))),
-                }
-            }
-            "endian" => {
-                h.big_endian = Some(match value {
-                    "little" => false,
-                    "big" => true,
-                    _ => return Err(err(format!("`{value}`: expected `little` or `big`"))),
-                })
-            }
-            "encoding" => encoding = Some((n, value.to_string())),
-            "space" => h.to_lps = space(path, n, value)?,
-            "space dimension" if uint(value) != Some(3) => {
-                return Err(ImagingError::Unsupported {
-                    path: path.to_path_buf(),
-                    what: format!("space dimension {value} (line {n}); expected 3"),
-                })
-            }
-            "space directions" => h.directions = Some((n, directions(value).map_err(err)?)),
-            "space origin" => h.origin = Some(vector(value).map_err(err)?),
-            "spacings" => {
-                let s: Option<Vec<f64>> = value.split_whitespace().map(float).collect();
-                h.spacings = Some((n, s.ok_or_else(|| err(num(value)))?));
-            }
-            "byte skip" => {
-                h.byte_skip = value
-                    .parse::<i64>()
-                    .ok()
-                    .filter(|&s| s >= -1)
-                    .ok_or_else(|| err(format!("`{value}`: expected -1 or a byte count")))?
-            }
-            "line skip" => h.line_skip = uint(value).ok_or_else(|| err(num(value)))?,
-            "data file" | "datafile" => {
-                let (files, subdim) = data_files(path, n, value, &mut rest)?;
-                h.data = DataFiles::Detached(files);
-                h.subdim = subdim.map(|s| (n, s));
-            }
-            _ => {}
-        }
+        let key = key.trim().to_ascii_lowercase();
+        read_field(path, *n, &key, value.trim(), &mut h, &mut req, &mut rest)?;
     }
+    let Required {
+        ty,
+        dimension,
+        sizes,
+        encoding,
+    } = req;
     h.ty = ty.ok_or_else(|| header_err(path, "no `type` field"))?;
     let (dn, dimension) = dimension.ok_or_else(|| header_err(path, "no `dimension` field"))?;
     let (sn, sizes) = sizes.ok_or_else(|| header_err(path, "no `sizes` field"))?;
@@ -277,6 +233,80 @@ fn parse_header(path: &Path, b: &[u8]) -> Result<Header, ImagingError> {
         ));
     }
     Ok(h)
+}
+
+/// The fields every header must have, with their line numbers.
+#[derive(Default)]
+struct Required {
+    ty: Option<SampleType>,
+    dimension: Option<(usize, usize)>,
+    sizes: Option<(usize, Vec<usize>)>,
+    encoding: Option<(usize, String)>,
+}
+
+/// Reads one `key: value` field (line `n`) into `h` or `req`; `data file: LIST` also takes
+/// the remaining lines.
+fn read_field<'a>(
+    path: &Path,
+    n: usize,
+    key: &str,
+    value: &str,
+    h: &mut Header,
+    req: &mut Required,
+    rest: &mut impl Iterator<Item = &'a (usize, String)>,
+) -> Result<(), ImagingError> {
+    let err = |reason: String| field_err(path, n, key, reason);
+    match key {
+        "type" => req.ty = Some(sample_type(value).ok_or_else(|| err(type_reason(value)))?),
+        "dimension" => req.dimension = Some((n, uint(value).ok_or_else(|| err(num(value)))?)),
+        "sizes" => {
+            let s = value
+                .split_whitespace()
+                .map(uint)
+                .collect::<Option<Vec<_>>>();
+            match s {
+                Some(s) if !s.is_empty() && !s.contains(&0) => req.sizes = Some((n, s)),
+                _ => return Err(err(format!("`{value}`: expected positive integers"))),
+            }
+        }
+        "endian" => {
+            h.big_endian = Some(match value {
+                "little" => false,
+                "big" => true,
+                _ => return Err(err(format!("`{value}`: expected `little` or `big`"))),
+            })
+        }
+        "encoding" => req.encoding = Some((n, value.to_string())),
+        "space" => h.to_lps = space(path, n, value)?,
+        "space dimension" if uint(value) != Some(3) => {
+            return Err(ImagingError::Unsupported {
+                path: path.to_path_buf(),
+                what: format!("space dimension {value} (line {n}); expected 3"),
+            })
+        }
+        "space directions" => h.directions = Some((n, directions(value).map_err(err)?)),
+        "space origin" => h.origin = Some(vector(value).map_err(err)?),
+        "spacings" => {
+            let s: Option<Vec<f64>> = value.split_whitespace().map(float).collect();
+            let s = s.ok_or_else(|| err(format!("`{value}`: expected numbers (nan allowed)")))?;
+            h.spacings = Some((n, s));
+        }
+        "byte skip" => {
+            h.byte_skip = value
+                .parse::<i64>()
+                .ok()
+                .filter(|&s| s >= -1)
+                .ok_or_else(|| err(format!("`{value}`: expected -1 or a byte count")))?
+        }
+        "line skip" => h.line_skip = uint(value).ok_or_else(|| err(num(value)))?,
+        "data file" | "datafile" => {
+            let (files, subdim) = data_files(path, n, value, rest)?;
+            h.data = DataFiles::Detached(files);
+            h.subdim = subdim.map(|s| (n, s));
+        }
+        _ => {}
+    }
+    Ok(())
 }
 
 fn num(value: &str) -> String {

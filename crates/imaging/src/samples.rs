@@ -130,7 +130,7 @@ pub(crate) fn voxel_count(path: &Path, dims: &[usize]) -> Result<usize, ImagingE
 }
 
 /// Checks that `bytes` bytes can come out of a stored payload of `stored` bytes (raw when
-/// `compressed` is false, else deflate at its largest ratio).
+/// `compressed` is false, else deflate at its largest ratio), before they are allocated.
 ///
 /// # Errors
 /// [`ImagingError::TooLarge`] when they cannot.
@@ -160,7 +160,7 @@ pub(crate) fn check_fits(
                      (deflate expands at most {MAX_DEFLATE_RATIO}:1)"
                 )
             } else {
-                format!("{bytes} bytes of samples, but the file holds only {stored} bytes")
+                format!("{bytes} bytes of samples, but the file holds only {stored} bytes for them")
             },
         });
     }

@@ -91,13 +91,13 @@ pub(crate) fn check_depth(path: &Path, b: &[u8], max_depth: usize) -> Result<(),
     let Some(syntax) = meta_syntax(b) else {
         return Ok(());
     };
-    let (mut c, start) = syntax;
+    let (c, start) = syntax;
     let mut at_start = Cursor {
         b,
         at: start,
         big_endian: c.big_endian,
     };
-    walk(path, &mut at_start, &mut c, max_depth)
+    walk(path, &mut at_start, c, max_depth)
 }
 
 /// The data set's syntax and start offset, from the file meta group; `None` when the file
@@ -154,7 +154,7 @@ fn meta_syntax(b: &[u8]) -> Option<(Syntax, usize)> {
 }
 
 /// Walks element headers from `c`, tracking open sequences and items with their ends.
-fn walk(path: &Path, c: &mut Cursor, s: &mut Syntax, max_depth: usize) -> Result<(), ImagingError> {
+fn walk(path: &Path, c: &mut Cursor, s: Syntax, max_depth: usize) -> Result<(), ImagingError> {
     // Open containers: (is a sequence, end offset for a defined length).
     let mut open: Vec<(bool, Option<usize>)> = Vec::new();
     let mut depth = 0usize;
