@@ -5,10 +5,12 @@
 //! - [`nifti`]: NIfTI-1 `.nii` / `.nii.gz` reading (sform, else qform; RAS converted to LPS)
 //!   and writing.
 //! - [`nrrd`]: NRRD reading, 3D Slicer's format: attached `.nrrd` and detached `.nhdr`
-//!   headers, raw or gzip data, one data file or a list of them; RAS converted to LPS.
+//!   headers, raw or gzip data, one data file or a list of them; RAS converted to LPS;
+//!   values kept as stored (a NRRD carries no rescale to HU).
 //! - [`dicom`]: DICOM CT series reading (slices sorted along the slice normal, spacing and
 //!   orientation checked, rescale applied, series selection) and writing.
-//! - [`marching_cubes`]: watertight, consistently oriented iso-surfaces with shared vertices.
+//! - [`marching_cubes`](mod@marching_cubes): watertight, consistently oriented iso-surfaces
+//!   with shared vertices.
 //! - [`TriMesh`] and its clean-up: connected components, cavity filling, Taubin smoothing,
 //!   quadric decimation, and measures (area, enclosed volume, Euler characteristic).
 //! - [`surface_io`]: STL, PLY, OBJ and VTP surface files.

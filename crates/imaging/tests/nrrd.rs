@@ -296,3 +296,49 @@ fn malformed_headers_name_the_line_and_field() {
     let msg = err_of(dir.path(), &base(""), &data[..data.len() - 1]).to_string();
     assert!(msg.contains("47 bytes"), "{msg}");
 }
+
+#[test]
+fn four_axes_with_a_size_one_axis_without_direction_read_as_3d() {
+    let dir = tempfile::tempdir().unwrap();
+    let head = |sizes: &str| {
+        format!(
+            "NRRD0004\ntype: short\ndimension: 4\nsizes: {sizes}\nendian: little\n\
+             encoding: raw\nspace: LPS\n\
+             space directions: (0.5,0,0) (0,0.75,0) none (0,0,2.5)\n\n"
+        )
+    };
+    let mut b = head("4 3 1 2").into_bytes();
+    b.extend(samples_i16(false));
+    let vol = nrrd::read(&write(dir.path(), "v.nrrd", &b)).unwrap();
+    check_values(&vol);
+    assert_eq!(vol.position(1, 1, 1), [0.5, 0.75, 2.5]);
+    // A real fourth axis (two time points) is refused.
+    let mut b = head("4 3 2 2").into_bytes();
+    b.extend(samples_i16(false).repeat(2));
+    let msg = nrrd::read(&write(dir.path(), "t.nrrd", &b))
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("expected a 3D volume"), "{msg}");
+}
+
+#[test]
+fn read_volume_finds_nrrd_by_magic_and_names_missing_data_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut b = format!("{LPS_HEADER}endian: little\nencoding: raw\n\n").into_bytes();
+    b.extend(samples_i16(false));
+    let vol = read_volume(&write(dir.path(), "scan.img", &b), None).unwrap();
+    check_values(&vol);
+    let h = format!("{LPS_HEADER}endian: little\nencoding: raw\ndata file: absent.raw\n");
+    let msg = read_volume(&write(dir.path(), "v.nhdr", h.as_bytes()), None)
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("absent.raw"), "{msg}");
+    let h = format!("{LPS_HEADER}endian: little\nencoding: ascii\n\n1 2 3");
+    let msg = nrrd::read(&write(dir.path(), "a.nrrd", h.as_bytes()))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("encoding `ascii`") && msg.contains("raw or gzip"),
+        "{msg}"
+    );
+}
