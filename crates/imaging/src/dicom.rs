@@ -8,13 +8,14 @@
 //! explicit VR big endian); compressed pixel data are reported as unsupported.
 //!
 //! Hostile files are refused with an error, not a crash: sequences nested deeper than
-//! [`MAX_SEQUENCE_DEPTH`] are found by a non-recursive walk before the parser runs, the
-//! parser runs on a thread with a [`PARSE_STACK_BYTES`] stack (a failure there becomes an
-//! error), Rows x Columns is checked against the file size and the series against
-//! [`crate::MAX_VOXELS`] before pixel data are decoded, and a RescaleSlope or
-//! RescaleIntercept that is not a finite number is an error.
+//! [`MAX_SEQUENCE_DEPTH`] and values longer than the file are found by a non-recursive walk
+//! over the element headers before the parser runs; the parser runs on a thread with a
+//! [`PARSE_STACK_BYTES`] stack (a failure there becomes an error); Rows x Columns is
+//! checked against the file size and the series against [`crate::MAX_VOXELS`] before pixel
+//! data are decoded; and a RescaleSlope or RescaleIntercept that is not a finite number is
+//! an error.
 
-mod nesting;
+mod prescan;
 
 use std::borrow::Cow;
 use std::collections::BTreeMap;
@@ -145,14 +146,14 @@ fn has_preamble(p: &Path) -> bool {
 type Obj = dicom_object::DefaultDicomObject;
 
 /// Parses a DICOM file (up to its pixel data when `header_only`), after checking its
-/// nesting depth, on a thread with a [`PARSE_STACK_BYTES`] stack.
+/// nesting depth and value lengths, on a thread with a [`PARSE_STACK_BYTES`] stack.
 fn open(path: &Path, header_only: bool) -> Result<Obj, ImagingError> {
     let fail = |reason: String| ImagingError::Dicom {
         path: path.to_path_buf(),
         reason,
     };
     let bytes = std::fs::read(path).map_err(|e| ImagingError::io(path, e))?;
-    nesting::check_depth(path, &bytes, MAX_SEQUENCE_DEPTH)?;
+    prescan::check(path, &bytes, MAX_SEQUENCE_DEPTH)?;
     let parse = || {
         let mut options = OpenFileOptions::new().read_preamble(ReadPreamble::Always);
         if header_only {

@@ -99,6 +99,30 @@ fn dicom_rows_and_columns_beyond_the_voxel_bound() {
 }
 
 #[test]
+fn dicom_element_longer_than_the_file() {
+    // SeriesDescription (LO) rewritten as an unknown VR, which is read with a 4-byte length:
+    // 2 GB claimed by a file of a few hundred bytes.
+    let dir = tempfile::tempdir().unwrap();
+    dicom_with_size(dir.path(), 3, 4);
+    let path = dir.path().join("slice_0001.dcm");
+    let mut b = std::fs::read(&path).unwrap();
+    let at = b
+        .windows(6)
+        .position(|w| w == [0x08, 0x00, 0x3E, 0x10, b'L', b'O'])
+        .unwrap();
+    b[at + 4..at + 12].copy_from_slice(&[b'L', 0x7F, 0, 0, 0, 0, 0, 0x80]);
+    std::fs::write(&path, b).unwrap();
+    let msg = dicom::read_series(dir.path(), None)
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("slice_0001.dcm"), "{msg}");
+    assert!(
+        msg.contains("(0008,103E)") && msg.contains("declares 2147483648 bytes"),
+        "{msg}"
+    );
+}
+
+#[test]
 fn nrrd_sizes_beyond_the_bound_and_the_files() {
     let dir = tempfile::tempdir().unwrap();
     let head = |sizes: &str, encoding: &str, data: &str| {

@@ -1,11 +1,13 @@
-//! How deeply a DICOM file nests its sequences, found by walking element headers with an
-//! explicit stack, so that a hostile file is refused before a recursive parser sees it.
+//! A walk over a DICOM file's element headers, before the parser sees it, refusing two
+//! kinds of hostile file: sequences nested deeper than a bound (the parser recurses, so
+//! depth would overflow its stack) and values claiming more bytes than the file holds (the
+//! parser would allocate and zero that much, up to 4 GiB for a file of a few hundred bytes).
 //!
 //! The walk reads the file meta group (explicit VR little endian) for the transfer syntax,
-//! then the data set's element headers: sequences (VR SQ, or undefined length) and their
-//! items are entered, encapsulated pixel data are skipped fragment by fragment, and every
-//! other value is skipped by its length. Deflated data sets cannot be walked; they are left
-//! to the parser, which refuses them as unsupported.
+//! then the data set's element headers with an explicit stack: sequences (VR SQ, or
+//! undefined length) and their items are entered, encapsulated pixel data are skipped
+//! fragment by fragment, and every other value is skipped by its length. Deflated data sets
+//! cannot be walked; they are left to the parser, which refuses them as unsupported.
 
 use std::path::Path;
 
@@ -61,34 +63,44 @@ impl Cursor<'_> {
     }
 }
 
-/// VRs written with a 2-byte reserved field and a 4-byte length in explicit VR.
+/// VRs written with a 4-byte length (after 2 reserved bytes) in explicit VR: all but the
+/// short ones, unknown VRs included (the parser reads those as UN, which is long).
 fn long_vr(vr: [u8; 2]) -> bool {
-    matches!(
+    !matches!(
         &vr,
-        b"OB"
-            | b"OD"
-            | b"OF"
-            | b"OL"
-            | b"OV"
-            | b"OW"
-            | b"SQ"
-            | b"UC"
-            | b"UN"
-            | b"UR"
-            | b"UT"
-            | b"SV"
-            | b"UV"
+        b"AE"
+            | b"AS"
+            | b"AT"
+            | b"CS"
+            | b"DA"
+            | b"DS"
+            | b"DT"
+            | b"FL"
+            | b"FD"
+            | b"IS"
+            | b"LO"
+            | b"LT"
+            | b"PN"
+            | b"SH"
+            | b"SL"
+            | b"SS"
+            | b"ST"
+            | b"TM"
+            | b"UI"
+            | b"UL"
+            | b"US"
     )
 }
 
-/// Checks that the data set in `b` (a whole DICOM file, preamble included) nests no more
-/// than `max_depth` sequences.
+/// Checks that the DICOM file `b` (preamble included) nests no more than `max_depth`
+/// sequences and that no value runs past its end.
 ///
 /// # Errors
-/// [`ImagingError::Dicom`] naming the depth and byte offset where the limit is passed.
-/// Truncated or malformed headers end the walk without error: the parser reports them.
-pub(crate) fn check_depth(path: &Path, b: &[u8], max_depth: usize) -> Result<(), ImagingError> {
-    let Some(syntax) = meta_syntax(b) else {
+/// [`ImagingError::Dicom`] naming the byte offset where the depth limit is passed, or the
+/// element whose length exceeds what remains of the file. Other malformed headers end the
+/// walk without error: the parser reports them.
+pub(crate) fn check(path: &Path, b: &[u8], max_depth: usize) -> Result<(), ImagingError> {
+    let Some(syntax) = meta_syntax(path, b)? else {
         return Ok(());
     };
     let (c, start) = syntax;
@@ -100,11 +112,34 @@ pub(crate) fn check_depth(path: &Path, b: &[u8], max_depth: usize) -> Result<(),
     walk(path, &mut at_start, c, max_depth)
 }
 
+/// The error for a value of `len` bytes at `at` that runs past the end of `b`.
+fn check_len(
+    path: &Path,
+    b: &[u8],
+    tag: (u16, u16),
+    at: usize,
+    len: u32,
+) -> Result<(), ImagingError> {
+    if len == UNDEFINED || at.saturating_add(len as usize) <= b.len() {
+        return Ok(());
+    }
+    Err(ImagingError::Dicom {
+        path: path.to_path_buf(),
+        reason: format!(
+            "element ({:04X},{:04X}) at byte {at} declares {len} bytes, but the file holds only \
+             {} bytes after it (truncated or corrupt)",
+            tag.0,
+            tag.1,
+            b.len().saturating_sub(at)
+        ),
+    })
+}
+
 /// The data set's syntax and start offset, from the file meta group; `None` when the file
 /// has no meta group this walk understands, or a deflated data set.
-fn meta_syntax(b: &[u8]) -> Option<(Syntax, usize)> {
-    if b.get(128..132)? != b"DICM" {
-        return None;
+fn meta_syntax(path: &Path, b: &[u8]) -> Result<Option<(Syntax, usize)>, ImagingError> {
+    if b.get(128..132) != Some(b"DICM") {
+        return Ok(None);
     }
     let mut c = Cursor {
         b,
@@ -114,21 +149,28 @@ fn meta_syntax(b: &[u8]) -> Option<(Syntax, usize)> {
     let mut ts = String::new();
     loop {
         let here = c.at;
-        let group = c.u16()?;
+        let Some(group) = c.u16() else {
+            return Ok(None);
+        };
         if group != 0x0002 {
             c.at = here;
             break;
         }
-        let element = c.u16()?;
-        let vr = c.vr()?;
-        let len = if long_vr(vr) {
-            c.skip(2);
-            c.u32()?
-        } else {
-            c.u16()? as u32
+        let header = c.u16().zip(c.vr()).and_then(|(element, vr)| {
+            let len = if long_vr(vr) {
+                c.skip(2);
+                c.u32()?
+            } else {
+                c.u16()? as u32
+            };
+            Some((element, len))
+        });
+        let Some((element, len)) = header else {
+            return Ok(None);
         };
-        if element == 0x0010 {
-            let v = b.get(c.at..c.at.checked_add(len as usize)?)?;
+        check_len(path, b, (group, element), c.at, len)?;
+        if element == 0x0010 && len != UNDEFINED {
+            let v = &b[c.at..c.at + len as usize];
             ts = String::from_utf8_lossy(v)
                 .trim_end_matches(['\0', ' '])
                 .to_string();
@@ -144,13 +186,13 @@ fn meta_syntax(b: &[u8]) -> Option<(Syntax, usize)> {
             explicit: true,
             big_endian: true,
         },
-        "1.2.840.10008.1.2.1.99" | "1.2.840.10008.1.2.8.1" => return None,
+        "1.2.840.10008.1.2.1.99" | "1.2.840.10008.1.2.8.1" => return Ok(None),
         _ => Syntax {
             explicit: true,
             big_endian: false,
         },
     };
-    Some((syntax, c.at))
+    Ok(Some((syntax, c.at)))
 }
 
 /// Walks element headers from `c`, tracking open sequences and items with their ends.
@@ -173,6 +215,7 @@ fn walk(path: &Path, c: &mut Cursor, s: Syntax, max_depth: usize) -> Result<(), 
         if group == 0xFFFE {
             let Some(len) = c.u32() else { return Ok(()) };
             if tag == ITEM {
+                check_len(path, c.b, tag, c.at, len)?;
                 open.push((false, end_of(c.at, len)));
             } else if tag == ITEM_END || tag == SEQUENCE_END {
                 if let Some((seq, _)) = open.pop() {
@@ -201,6 +244,7 @@ fn walk(path: &Path, c: &mut Cursor, s: Syntax, max_depth: usize) -> Result<(), 
                 .by_tag(Tag(group, element))
                 .is_some_and(|e| e.vr.relaxed() == VR::SQ),
         };
+        check_len(path, c.b, tag, c.at, len)?;
         if tag == PIXEL_DATA && len == UNDEFINED {
             skip_fragments(c);
         } else if is_sq || len == UNDEFINED {
