@@ -43,8 +43,10 @@ const EXPLICIT_VR_BE: &str = "1.2.840.10008.1.2.2";
 /// (enhanced multi-frame objects about four); deeper files are refused as corrupt.
 pub const MAX_SEQUENCE_DEPTH: usize = 64;
 
-/// The stack size of the thread each file is parsed on, bytes.
-pub const PARSE_STACK_BYTES: usize = 256 << 20;
+/// The stack size of the thread each file is parsed on, bytes: far more than
+/// [`MAX_SEQUENCE_DEPTH`] levels of the parser's recursion need, whatever the caller's
+/// thread was given.
+pub const PARSE_STACK_BYTES: usize = 64 << 20;
 
 /// One slice as read from its file.
 struct Slice {

@@ -93,7 +93,8 @@ impl Affine {
     }
 }
 
-/// A scalar volume: `data[i + nx * (j + ny * k)]` is the value (CT: Hounsfield units) of
+/// A scalar volume: `data[i + nx * (j + ny * k)]` is the value (CT: Hounsfield units; a
+/// scanner's own numbers when the file carries no rescale, as NRRD files do) of
 /// voxel `(i, j, k)`, whose centre lies at `affine.apply([i, j, k])` in patient LPS mm.
 #[derive(Debug, Clone)]
 pub struct Volume {
