@@ -6,15 +6,31 @@
 //! regular slice spacing. RescaleSlope/RescaleIntercept are applied, so values are in HU.
 //! Uncompressed transfer syntaxes are read (implicit and explicit VR little endian,
 //! explicit VR big endian); compressed pixel data are reported as unsupported.
+//!
+//! Hostile files are refused with an error, not a crash: sequences nested deeper than
+//! [`MAX_SEQUENCE_DEPTH`] and values longer than the file are found by a non-recursive walk
+//! over the element headers before the parser runs; the parser runs on a thread with a
+//! [`PARSE_STACK_BYTES`] stack (a failure there becomes an error); Rows x Columns is
+//! checked against the file size and the series against [`crate::MAX_VOXELS`] before pixel
+//! data are decoded; and a RescaleSlope or RescaleIntercept that is not a finite number is
+//! an error.
 
+mod prescan;
+mod write;
+
+pub use write::{write_series, SeriesInfo};
+
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use dicom_core::value::PrimitiveValue;
-use dicom_core::{DataElement, Tag, VR};
+use dicom_core::Tag;
 use dicom_dictionary_std::tags;
-use dicom_object::{FileMetaTableBuilder, InMemDicomObject};
+use dicom_object::file::ReadPreamble;
+use dicom_object::OpenFileOptions;
 
+use crate::samples::{self, SampleType};
 use crate::volume::norm;
 use crate::{Affine, ImagingError, Volume};
 
@@ -22,6 +38,15 @@ const CT_IMAGE_STORAGE: &str = "1.2.840.10008.5.1.4.1.1.2";
 const EXPLICIT_VR_LE: &str = "1.2.840.10008.1.2.1";
 const IMPLICIT_VR_LE: &str = "1.2.840.10008.1.2";
 const EXPLICIT_VR_BE: &str = "1.2.840.10008.1.2.2";
+
+/// The deepest nesting of sequences accepted in a slice file. CT slices nest a few levels
+/// (enhanced multi-frame objects about four); deeper files are refused as corrupt.
+pub const MAX_SEQUENCE_DEPTH: usize = 64;
+
+/// The stack size of the thread each file is parsed on, bytes: far more than
+/// [`MAX_SEQUENCE_DEPTH`] levels of the parser's recursion need, whatever the caller's
+/// thread was given.
+pub const PARSE_STACK_BYTES: usize = 64 << 20;
 
 /// One slice as read from its file.
 struct Slice {
@@ -58,17 +83,13 @@ pub fn read_series(dir: &Path, series: Option<&str>) -> Result<Volume, ImagingEr
     names.sort();
     // Headers first: group by series without decoding pixel data.
     let mut groups: BTreeMap<String, Vec<(PathBuf, String)>> = BTreeMap::new();
+    let mut plane = [0usize; 2];
     for p in &names {
         if !has_preamble(p) {
             continue;
         }
-        let obj = dicom_object::OpenFileOptions::new()
-            .read_until(tags::PIXEL_DATA)
-            .open_file(p)
-            .map_err(|e| ImagingError::Dicom {
-                path: p.clone(),
-                reason: format!("cannot parse DICOM file: {e}"),
-            })?;
+        let obj = open(p, true)?;
+        plane = check_pixel_size(&obj, p)?.unwrap_or(plane);
         let uid = text(&obj, tags::SERIES_INSTANCE_UID).unwrap_or_default();
         let desc = text(&obj, tags::SERIES_DESCRIPTION).unwrap_or_default();
         groups.entry(uid).or_default().push((p.clone(), desc));
@@ -110,6 +131,7 @@ pub fn read_series(dir: &Path, series: Option<&str>) -> Result<Volume, ImagingEr
         }
         None => groups.values().next().map(|v| v.as_slice()).unwrap_or(&[]),
     };
+    samples::voxel_count(dir, &[plane[1], plane[0], files.len()])?;
     let mut slices = Vec::with_capacity(files.len());
     for (p, _) in files {
         slices.push(read_slice(p)?);
@@ -127,6 +149,85 @@ fn has_preamble(p: &Path) -> bool {
 }
 
 type Obj = dicom_object::DefaultDicomObject;
+
+/// Parses a DICOM file (up to its pixel data when `header_only`), after checking its
+/// nesting depth and value lengths, on a thread with a [`PARSE_STACK_BYTES`] stack.
+fn open(path: &Path, header_only: bool) -> Result<Obj, ImagingError> {
+    let fail = |reason: String| ImagingError::Dicom {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let bytes = std::fs::read(path).map_err(|e| ImagingError::io(path, e))?;
+    prescan::check(path, &bytes, MAX_SEQUENCE_DEPTH)?;
+    let parse = || {
+        let mut options = OpenFileOptions::new().read_preamble(ReadPreamble::Always);
+        if header_only {
+            options = options.read_until(tags::PIXEL_DATA);
+        }
+        options
+            .from_reader(&bytes[..])
+            .map_err(|e| format!("cannot parse DICOM file: {e}"))
+    };
+    std::thread::scope(|scope| {
+        let handle = std::thread::Builder::new()
+            .name("dicom-parse".into())
+            .stack_size(PARSE_STACK_BYTES)
+            .spawn_scoped(scope, parse)
+            .map_err(|e| fail(format!("cannot start the parsing thread: {e}")))?;
+        match handle.join() {
+            Ok(parsed) => parsed.map_err(fail),
+            Err(_) => Err(fail(
+                "the DICOM parser failed on this file (corrupt data)".into(),
+            )),
+        }
+    })
+}
+
+/// Rows and Columns when the header gives them, checked against the file's size: the
+/// pixel data cannot be larger than the file.
+fn check_pixel_size(obj: &Obj, path: &Path) -> Result<Option<[usize; 2]>, ImagingError> {
+    let (Ok(rows), Ok(cols)) = (
+        uint(obj, path, tags::ROWS, "Rows"),
+        uint(obj, path, tags::COLUMNS, "Columns"),
+    ) else {
+        return Ok(None);
+    };
+    let bits = uint(obj, path, tags::BITS_ALLOCATED, "BitsAllocated").unwrap_or(8);
+    let len = std::fs::metadata(path)
+        .map_err(|e| ImagingError::io(path, e))?
+        .len() as usize;
+    let dims = [cols, rows, 1];
+    samples::voxel_count(path, &dims)?;
+    let bytes = cols.saturating_mul(rows).saturating_mul(bits.div_ceil(8));
+    samples::check_fits(path, &dims, bytes, len, false)?;
+    Ok(Some([rows, cols]))
+}
+
+/// RescaleSlope or RescaleIntercept, `default` when absent.
+fn rescale(
+    obj: &Obj,
+    path: &Path,
+    tag: Tag,
+    name: &str,
+    default: f64,
+) -> Result<f64, ImagingError> {
+    let Some(s) = text(obj, tag) else {
+        return Ok(default);
+    };
+    if s.is_empty() {
+        return Ok(default);
+    }
+    s.parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite())
+        .ok_or_else(|| ImagingError::Dicom {
+            path: path.to_path_buf(),
+            reason: format!(
+                "{name} ({:04X},{:04X}) is \"{s}\"; expected a finite decimal number",
+                tag.0, tag.1
+            ),
+        })
+}
 
 fn text(obj: &Obj, tag: Tag) -> Option<String> {
     obj.element_opt(tag)
@@ -174,10 +275,7 @@ fn uint(obj: &Obj, path: &Path, tag: Tag, name: &str) -> Result<usize, ImagingEr
 }
 
 fn read_slice(path: &Path) -> Result<Slice, ImagingError> {
-    let obj = dicom_object::open_file(path).map_err(|e| ImagingError::Dicom {
-        path: path.to_path_buf(),
-        reason: format!("cannot parse DICOM file: {e}"),
-    })?;
+    let obj = open(path, false)?;
     let ts = obj
         .meta()
         .transfer_syntax()
@@ -230,12 +328,8 @@ fn read_slice(path: &Path) -> Result<Slice, ImagingError> {
             ),
         });
     }
-    let slope = text(&obj, tags::RESCALE_SLOPE)
-        .and_then(|s| s.parse::<f64>().ok())
-        .unwrap_or(1.0);
-    let inter = text(&obj, tags::RESCALE_INTERCEPT)
-        .and_then(|s| s.parse::<f64>().ok())
-        .unwrap_or(0.0);
+    let slope = rescale(&obj, path, tags::RESCALE_SLOPE, "RescaleSlope", 1.0)?;
+    let inter = rescale(&obj, path, tags::RESCALE_INTERCEPT, "RescaleIntercept", 0.0)?;
     let row_dir = [iop[0], iop[1], iop[2]];
     let col_dir = [iop[3], iop[4], iop[5]];
     if (norm(row_dir) - 1.0).abs() > 1e-3
@@ -253,71 +347,14 @@ fn read_slice(path: &Path) -> Result<Slice, ImagingError> {
             reason: format!("PixelSpacing {ps:?}; expected two positive values in mm"),
         });
     }
-    let pixel = obj
-        .element(tags::PIXEL_DATA)
-        .map_err(|_| ImagingError::Dicom {
-            path: path.to_path_buf(),
-            reason: "no PixelData".into(),
-        })?;
-    let n = rows * cols;
-    let bad_len = |found: usize| ImagingError::Dicom {
-        path: path.to_path_buf(),
-        reason: format!("PixelData holds {found} samples; Rows x Columns = {rows} x {cols} = {n}"),
+    let format = PixelFormat {
+        rows,
+        cols,
+        bits,
+        signed,
+        big_endian,
     };
-    let scale = |x: f64| (x * slope + inter) as f32;
-    let values: Vec<f32> = match pixel.value().primitive() {
-        Some(PrimitiveValue::U8(b)) if bits == 16 => {
-            if b.len() < 2 * n {
-                return Err(bad_len(b.len() / 2));
-            }
-            b.chunks_exact(2)
-                .take(n)
-                .map(|c| {
-                    let raw = if big_endian {
-                        [c[1], c[0]]
-                    } else {
-                        [c[0], c[1]]
-                    };
-                    let v = if signed {
-                        i16::from_le_bytes(raw) as f64
-                    } else {
-                        u16::from_le_bytes(raw) as f64
-                    };
-                    scale(v)
-                })
-                .collect()
-        }
-        Some(PrimitiveValue::U8(b)) => {
-            if b.len() < n {
-                return Err(bad_len(b.len()));
-            }
-            b.iter()
-                .take(n)
-                .map(|&x| scale(if signed { x as i8 as f64 } else { x as f64 }))
-                .collect()
-        }
-        Some(PrimitiveValue::U16(v)) => {
-            if v.len() < n {
-                return Err(bad_len(v.len()));
-            }
-            v.iter()
-                .take(n)
-                .map(|&x| scale(if signed { x as i16 as f64 } else { x as f64 }))
-                .collect()
-        }
-        Some(PrimitiveValue::I16(v)) => {
-            if v.len() < n {
-                return Err(bad_len(v.len()));
-            }
-            v.iter().take(n).map(|&x| scale(x as f64)).collect()
-        }
-        _ => {
-            return Err(ImagingError::Unsupported {
-                path: path.to_path_buf(),
-                what: "PixelData encoding (encapsulated or not a native OB/OW value)".into(),
-            })
-        }
-    };
+    let values = pixel_values(&obj, path, format, slope, inter)?;
     Ok(Slice {
         path: path.to_path_buf(),
         position: [position[0], position[1], position[2]],
@@ -328,6 +365,72 @@ fn read_slice(path: &Path) -> Result<Slice, ImagingError> {
         cols,
         values,
     })
+}
+
+/// How a slice stores its pixels.
+#[derive(Clone, Copy)]
+struct PixelFormat {
+    rows: usize,
+    cols: usize,
+    /// BitsAllocated: 8 or 16.
+    bits: usize,
+    signed: bool,
+    big_endian: bool,
+}
+
+/// The slice's Rows x Columns pixels, rescaled: `stored * slope + inter`, as f32.
+fn pixel_values(
+    obj: &Obj,
+    path: &Path,
+    f: PixelFormat,
+    slope: f64,
+    inter: f64,
+) -> Result<Vec<f32>, ImagingError> {
+    let pixel = obj
+        .element(tags::PIXEL_DATA)
+        .map_err(|_| ImagingError::Dicom {
+            path: path.to_path_buf(),
+            reason: "no PixelData".into(),
+        })?;
+    let n = f.rows * f.cols;
+    let ty = match (f.bits, f.signed) {
+        (16, true) => SampleType::I16,
+        (16, false) => SampleType::U16,
+        (_, true) => SampleType::I8,
+        (_, false) => SampleType::U8,
+    };
+    // Words the parser has already put in host order are re-encoded little-endian.
+    let (bytes, big_endian) = match pixel.value().primitive() {
+        Some(PrimitiveValue::U8(b)) => (Cow::Borrowed(&b[..]), f.big_endian),
+        Some(PrimitiveValue::U16(v)) if f.bits == 16 => (
+            Cow::Owned(v.iter().flat_map(|x| x.to_le_bytes()).collect()),
+            false,
+        ),
+        Some(PrimitiveValue::I16(v)) if f.bits == 16 => (
+            Cow::Owned(v.iter().flat_map(|x| x.to_le_bytes()).collect()),
+            false,
+        ),
+        _ => {
+            return Err(ImagingError::Unsupported {
+                path: path.to_path_buf(),
+                what: "PixelData encoding (encapsulated or not a native OB/OW value)".into(),
+            })
+        }
+    };
+    let size = ty.size();
+    if bytes.len() < n * size {
+        return Err(ImagingError::Dicom {
+            path: path.to_path_buf(),
+            reason: format!(
+                "PixelData holds {} samples; Rows x Columns = {} x {} = {n}",
+                bytes.len() / size,
+                f.rows,
+                f.cols
+            ),
+        });
+    }
+    samples::decode(&bytes[..n * size], ty, big_endian, slope, inter)
+        .map_err(|e| e.into_error(path, [f.cols, f.rows, 1]))
 }
 
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -451,133 +554,4 @@ fn assemble(dir: &Path, mut slices: Vec<Slice>) -> Result<Volume, ImagingError> 
         data.extend_from_slice(&s.values);
     }
     Volume::new([cols, rows, nz], data, Affine { m })
-}
-
-/// What identifies a written series.
-#[derive(Debug, Clone)]
-pub struct SeriesInfo {
-    pub patient_name: String,
-    pub patient_id: String,
-    pub study_uid: String,
-    pub series_uid: String,
-    pub series_description: String,
-}
-
-impl SeriesInfo {
-    /// Deterministic UIDs under the `2.25` root derived from `seed`.
-    pub fn synthetic(seed: u64, description: &str) -> SeriesInfo {
-        let h = |salt: u64| {
-            let mut x = seed ^ salt.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-            x ^= x >> 33;
-            x = x.wrapping_mul(0xff51_afd7_ed55_8ccd);
-            x ^= x >> 33;
-            x
-        };
-        SeriesInfo {
-            patient_name: "Phantom^Head".into(),
-            patient_id: format!("PHANTOM{:04}", seed % 10000),
-            study_uid: format!("2.25.{}{}", h(1), h(2) % 1000),
-            series_uid: format!("2.25.{}{}", h(3), h(4) % 1000),
-            series_description: description.into(),
-        }
-    }
-}
-
-/// Writes `vol` as a DICOM CT Image Storage series in `dir`, one file per slice
-/// (`slice_0001.dcm`, ...; explicit VR little endian), 16-bit unsigned pixels with
-/// RescaleIntercept -1024 and RescaleSlope 1 (HU below -1024 are clamped).
-///
-/// The grid's first two axes must be orthogonal (they become the row and column
-/// directions); the third gives ImagePositionPatient of each slice.
-///
-/// # Errors
-/// [`ImagingError::InvalidParameter`] when the in-plane axes are not orthogonal,
-/// [`ImagingError::Io`] or [`ImagingError::Dicom`] when a file cannot be written.
-pub fn write_series(dir: &Path, vol: &Volume, info: &SeriesInfo) -> Result<(), ImagingError> {
-    let [nx, ny, nz] = vol.dims;
-    let sp = vol.affine.spacing();
-    let u = vol.affine.column(0).map(|x| x / sp[0]);
-    let v = vol.affine.column(1).map(|x| x / sp[1]);
-    if dot(u, v).abs() > 1e-6 {
-        return Err(ImagingError::InvalidParameter {
-            what: "DICOM geometry".into(),
-            reason: "the first two grid axes are not orthogonal".into(),
-        });
-    }
-    std::fs::create_dir_all(dir).map_err(|e| ImagingError::io(dir, e))?;
-    let ds = |x: f64| format!("{}", (x * 1e6).round() / 1e6);
-    let multi = |xs: &[f64]| xs.iter().map(|&x| ds(x)).collect::<Vec<_>>().join("\\");
-    for k in 0..nz {
-        let pos = vol.position(0, 0, k);
-        let mut pixels = Vec::with_capacity(nx * ny);
-        for j in 0..ny {
-            for i in 0..nx {
-                let hu = vol.get(i, j, k) as f64;
-                pixels.push((hu + 1024.0).round().clamp(0.0, 65535.0) as u16);
-            }
-        }
-        let sop_uid = format!("{}.{}", info.series_uid, k + 1);
-        let el = |tag: Tag, vr: VR, s: String| DataElement::new(tag, vr, PrimitiveValue::from(s));
-        let obj = InMemDicomObject::from_element_iter([
-            el(tags::SOP_CLASS_UID, VR::UI, CT_IMAGE_STORAGE.into()),
-            el(tags::SOP_INSTANCE_UID, VR::UI, sop_uid.clone()),
-            el(tags::MODALITY, VR::CS, "CT".into()),
-            el(tags::PATIENT_NAME, VR::PN, info.patient_name.clone()),
-            el(tags::PATIENT_ID, VR::LO, info.patient_id.clone()),
-            el(tags::STUDY_INSTANCE_UID, VR::UI, info.study_uid.clone()),
-            el(tags::SERIES_INSTANCE_UID, VR::UI, info.series_uid.clone()),
-            el(
-                tags::SERIES_DESCRIPTION,
-                VR::LO,
-                info.series_description.clone(),
-            ),
-            el(tags::SERIES_NUMBER, VR::IS, "1".into()),
-            el(tags::INSTANCE_NUMBER, VR::IS, format!("{}", k + 1)),
-            el(tags::IMAGE_POSITION_PATIENT, VR::DS, multi(&pos)),
-            el(
-                tags::IMAGE_ORIENTATION_PATIENT,
-                VR::DS,
-                multi(&[u[0], u[1], u[2], v[0], v[1], v[2]]),
-            ),
-            el(tags::PIXEL_SPACING, VR::DS, multi(&[sp[1], sp[0]])),
-            el(tags::SLICE_THICKNESS, VR::DS, ds(sp[2])),
-            el(tags::RESCALE_INTERCEPT, VR::DS, "-1024".into()),
-            el(tags::RESCALE_SLOPE, VR::DS, "1".into()),
-            el(tags::RESCALE_TYPE, VR::LO, "HU".into()),
-            el(
-                tags::PHOTOMETRIC_INTERPRETATION,
-                VR::CS,
-                "MONOCHROME2".into(),
-            ),
-            DataElement::new(tags::SAMPLES_PER_PIXEL, VR::US, PrimitiveValue::from(1u16)),
-            DataElement::new(tags::ROWS, VR::US, PrimitiveValue::from(ny as u16)),
-            DataElement::new(tags::COLUMNS, VR::US, PrimitiveValue::from(nx as u16)),
-            DataElement::new(tags::BITS_ALLOCATED, VR::US, PrimitiveValue::from(16u16)),
-            DataElement::new(tags::BITS_STORED, VR::US, PrimitiveValue::from(16u16)),
-            DataElement::new(tags::HIGH_BIT, VR::US, PrimitiveValue::from(15u16)),
-            DataElement::new(
-                tags::PIXEL_REPRESENTATION,
-                VR::US,
-                PrimitiveValue::from(0u16),
-            ),
-            DataElement::new(tags::PIXEL_DATA, VR::OW, PrimitiveValue::U16(pixels.into())),
-        ]);
-        let file = obj
-            .with_meta(
-                FileMetaTableBuilder::new()
-                    .transfer_syntax(EXPLICIT_VR_LE)
-                    .media_storage_sop_class_uid(CT_IMAGE_STORAGE)
-                    .media_storage_sop_instance_uid(sop_uid),
-            )
-            .map_err(|e| ImagingError::Dicom {
-                path: dir.to_path_buf(),
-                reason: format!("cannot build file meta: {e}"),
-            })?;
-        let path = dir.join(format!("slice_{:04}.dcm", k + 1));
-        file.write_to_file(&path).map_err(|e| ImagingError::Dicom {
-            path: path.clone(),
-            reason: format!("cannot write: {e}"),
-        })?;
-    }
-    Ok(())
 }
