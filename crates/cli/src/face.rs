@@ -147,8 +147,10 @@ pub fn run(cmd: &Command) -> Result<()> {
         Command::Atlas(a) => {
             let s = atlas(a)?;
             println!(
-                "face atlas: {} nodes, {} elements ({} hexahedra, {} wedges)",
-                s["nodes"], s["elements"], s["hexahedra"], s["wedges"]
+                "face atlas: {} nodes, {} elements, {} muscles",
+                s["nodes"],
+                s["elements"],
+                s["muscles"].as_array().map_or(0, Vec::len)
             );
             Ok(())
         }
