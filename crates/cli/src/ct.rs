@@ -164,17 +164,17 @@ pub fn run(cmd: &Command) -> Result<()> {
 
 /// Timings of named phases, seconds.
 #[derive(Default)]
-struct Timings(Vec<(String, f64)>);
+pub(crate) struct Timings(Vec<(String, f64)>);
 
 impl Timings {
-    fn time<T>(&mut self, name: &str, progress: &Progress, f: impl FnOnce() -> T) -> T {
+    pub(crate) fn time<T>(&mut self, name: &str, progress: &Progress, f: impl FnOnce() -> T) -> T {
         progress.phase(name);
         let t = Instant::now();
         let r = f();
         self.0.push((name.to_string(), t.elapsed().as_secs_f64()));
         r
     }
-    fn json(&self) -> Value {
+    pub(crate) fn json(&self) -> Value {
         let mut m = serde_json::Map::new();
         for (k, v) in &self.0 {
             m.insert(k.clone(), json!((v * 1e4).round() / 1e4));
@@ -405,9 +405,9 @@ fn write_surface(path: &Path, mesh: &TriMesh, format: SurfaceFormat) -> Result<(
 }
 
 /// One extracted surface and its measures.
-struct Extracted {
-    mesh: TriMesh,
-    info: Value,
+pub(crate) struct Extracted {
+    pub mesh: TriMesh,
+    pub info: Value,
 }
 
 fn extract(
@@ -476,6 +476,39 @@ fn extract(
     Ok(Extracted { mesh, info })
 }
 
+/// The surfaces of `ct surfaces`: reads the CT and extracts the skin and the skull with the
+/// options of `a` (its output folder is not used).
+pub(crate) fn read_and_extract(
+    a: &SurfacesArgs,
+    times: &mut Timings,
+    progress: &Progress,
+) -> Result<(Volume, Extracted, Extracted)> {
+    let vol = times
+        .time("read", progress, || {
+            maxillo_imaging::read_volume(&a.ct, a.series.as_deref())
+        })
+        .with_context(|| format!("cannot read the CT {}", a.ct.display()))?;
+    let skin = extract(
+        &vol,
+        a.skin_threshold,
+        "soft tissue (values above the skin threshold)",
+        "skin",
+        a,
+        times,
+        progress,
+    )?;
+    let skull = extract(
+        &vol,
+        a.bone_threshold,
+        "bone (values above the bone threshold)",
+        "skull",
+        a,
+        times,
+        progress,
+    )?;
+    Ok((vol, skin, skull))
+}
+
 /// Runs `ct surfaces`; returns its summary. Nothing is written unless every step succeeds.
 pub fn surfaces(a: &SurfacesArgs) -> Result<Value> {
     let Some(format) = SurfaceFormat::parse(&a.format) else {
@@ -489,29 +522,7 @@ pub fn surfaces(a: &SurfacesArgs) -> Result<Value> {
     }
     let progress = Progress::new();
     let mut times = Timings::default();
-    let vol = times
-        .time("read", &progress, || {
-            maxillo_imaging::read_volume(&a.ct, a.series.as_deref())
-        })
-        .with_context(|| format!("cannot read the CT {}", a.ct.display()))?;
-    let skin = extract(
-        &vol,
-        a.skin_threshold,
-        "soft tissue (values above the skin threshold)",
-        "skin",
-        a,
-        &mut times,
-        &progress,
-    )?;
-    let skull = extract(
-        &vol,
-        a.bone_threshold,
-        "bone (values above the bone threshold)",
-        "skull",
-        a,
-        &mut times,
-        &progress,
-    )?;
+    let (vol, skin, skull) = read_and_extract(a, &mut times, &progress)?;
     let ext = format.extension();
     times.time("write", &progress, || -> Result<()> {
         write_surface(&a.out.join(format!("skin.{ext}")), &skin.mesh, format)?;

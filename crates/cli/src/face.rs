@@ -49,7 +49,12 @@ use serde::Deserialize;
 use serde_json::json;
 
 use crate::output;
-use crate::render::{self, View};
+use crate::render::{self, Caption, View};
+
+/// The per-vertex scalars of a surface (empty when uncoloured).
+fn mag_of(s: &Surface) -> Vec<f64> {
+    s.scalars.clone().unwrap_or_default()
+}
 use crate::results;
 use crate::solve;
 
@@ -324,17 +329,73 @@ fn surface(
     }
 }
 
-fn save(dir: &Path, name: &str, s: &Surface, view: View) -> Result<String> {
-    let img = render::render_with_edges(
+fn save(dir: &Path, name: &str, s: &Surface, view: View, caption: Caption) -> Result<String> {
+    let img = render::render_captioned(
         &s.vertices,
         &s.triangles,
         s.scalars.as_deref(),
         &s.edges,
         view,
-        (800, 800),
+        (900, 900),
+        &caption,
     );
     render::save_png(&img, &dir.join(name))?;
     Ok(name.to_string())
+}
+
+/// A caption with the title, the view's name and, for coloured surfaces, the colour bar.
+fn caption(
+    title: &str,
+    view: View,
+    colours: Option<(&[f64], &str)>,
+    note: Option<String>,
+) -> Caption {
+    Caption {
+        title: title.to_string(),
+        view: view_name(view),
+        colours: colours.map(|(v, label)| {
+            let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            (lo, hi, label.to_string())
+        }),
+        note,
+    }
+}
+
+/// The name of a view in a caption.
+pub(crate) fn view_name(view: View) -> String {
+    match view {
+        View::Front => "front".into(),
+        View::Profile => "profile, from the patient's right".into(),
+        View::Custom { forward, .. } if forward[0] < -0.9 => {
+            "profile, from the patient's left".into()
+        }
+        View::Custom { forward, .. } => format!(
+            "looking along ({:.2}, {:.2}, {:.2}) LPS",
+            forward[0], forward[1], forward[2]
+        ),
+    }
+}
+
+/// The profile view from the side of the face that moves most (`mag` per node, x > 0 the
+/// patient's left).
+pub(crate) fn profile_of_moving_side(coords: &[[f64; 3]], mag: &[f64]) -> View {
+    let (mut left, mut right) = (0.0, 0.0);
+    for (p, m) in coords.iter().zip(mag) {
+        if p[0] > 0.0 {
+            left += m;
+        } else {
+            right += m;
+        }
+    }
+    if left > right {
+        View::Custom {
+            forward: [-1.0, 0.0, 0.0],
+            up: [0.0, 0.0, 1.0],
+        }
+    } else {
+        View::Profile
+    }
 }
 
 fn atlas_pictures(dir: &Path, atlas: &Atlas) -> Result<Vec<String>> {
@@ -355,11 +416,60 @@ fn atlas_pictures(dir: &Path, atlas: &Atlas) -> Result<Vec<String>> {
         None,
         Some(&|a| id[a]),
     );
+    let legend = Some(
+        "muscle colours: blue passive tissue, then by muscle kind toward red (see summary.json muscles)"
+            .to_string(),
+    );
+    let ids = muscles.scalars.clone().unwrap_or_default();
     Ok(vec![
-        save(dir, "atlas_front.png", &skin, View::Front)?,
-        save(dir, "atlas_profile.png", &skin, View::Profile)?,
-        save(dir, "muscles_front.png", &muscles, View::Front)?,
-        save(dir, "muscles_profile.png", &muscles, View::Profile)?,
+        save(
+            dir,
+            "atlas_front.png",
+            &skin,
+            View::Front,
+            caption(
+                "Generic face atlas: skin (dermis) and element edges",
+                View::Front,
+                None,
+                None,
+            ),
+        )?,
+        save(
+            dir,
+            "atlas_profile.png",
+            &skin,
+            View::Profile,
+            caption(
+                "Generic face atlas: skin (dermis) and element edges",
+                View::Profile,
+                None,
+                None,
+            ),
+        )?,
+        save(
+            dir,
+            "muscles_front.png",
+            &muscles,
+            View::Front,
+            caption(
+                "Face atlas: the six muscles under the skin",
+                View::Front,
+                Some((&ids, "muscle kind")),
+                legend.clone(),
+            ),
+        )?,
+        save(
+            dir,
+            "muscles_profile.png",
+            &muscles,
+            View::Profile,
+            caption(
+                "Face atlas: the six muscles under the skin",
+                View::Profile,
+                Some((&ids, "muscle kind")),
+                legend,
+            ),
+        )?,
     ])
 }
 
@@ -612,11 +722,60 @@ fn write_muscle_outputs(
     let faces = atlas.layer_outer_faces(2 * atlas.params.layers - 1);
     let before = surface(&model.mesh.coords, &faces, None, None);
     let after = surface(&model.mesh.coords, &faces, Some(u), Some(&|a| mag[a]));
+    let side = profile_of_moving_side(&model.mesh.coords, &mag);
+    let umax_mm = mag.iter().copied().fold(0.0, f64::max);
+    let note = Some(format!(
+        "deformed at true scale (largest displacement {umax_mm:.3} mm); colour: displacement magnitude"
+    ));
+    let title = |what: &str| {
+        format!(
+            "{what}: {}",
+            inputs
+                .iter()
+                .map(|(n, f, _)| format!("{n} {f} N"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
     let pictures = vec![
-        save(out, "before_front.png", &before, View::Front)?,
-        save(out, "after_front.png", &after, View::Front)?,
-        save(out, "before_profile.png", &before, View::Profile)?,
-        save(out, "after_profile.png", &after, View::Profile)?,
+        save(
+            out,
+            "before_front.png",
+            &before,
+            View::Front,
+            caption(&title("Before"), View::Front, None, None),
+        )?,
+        save(
+            out,
+            "after_front.png",
+            &after,
+            View::Front,
+            caption(
+                &title("After"),
+                View::Front,
+                Some((&mag_of(&after), "|u| (mm)")),
+                note.clone(),
+            ),
+        )?,
+        save(
+            out,
+            "before_profile.png",
+            &before,
+            side,
+            caption(&title("Before"), side, None, None),
+        )?,
+        save(
+            out,
+            "after_profile.png",
+            &after,
+            side,
+            caption(
+                &title("After"),
+                side,
+                Some((&mag_of(&after), "|u| (mm)")),
+                note,
+            ),
+        )?,
     ];
     let (umax, node) =
         mag.iter()

@@ -188,6 +188,111 @@ pub fn render_with_edges(
     img
 }
 
+/// What a picture says about itself: a title, the view, the colour scale, the length scale.
+#[derive(Debug, Clone)]
+pub struct Caption {
+    pub title: String,
+    /// The view, e.g. "front" or "profile (from the patient's right)".
+    pub view: String,
+    /// The colour bar: (smallest, largest, label with units) of the scalars coloured.
+    pub colours: Option<(f64, f64, String)>,
+    /// A note such as the deformation scale ("displacements at true scale").
+    pub note: Option<String>,
+}
+
+/// Pixels per model unit of [`render`] for these vertices, view and size (the mesh fills
+/// the picture with a 5% margin).
+pub fn pixels_per_unit(vertices: &[[f64; 3]], view: View, size: (u32, u32)) -> f64 {
+    let (_, right, up) = view.frame();
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for &p in vertices {
+        let q = [dot(p, right), dot(p, up)];
+        for a in 0..2 {
+            lo[a] = lo[a].min(q[a]);
+            hi[a] = hi[a].max(q[a]);
+        }
+    }
+    let span = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-9);
+    0.9 * (size.0.min(size.1) as f64) / span
+}
+
+/// Renders as [`render_with_edges`] into the middle of a larger picture and adds the
+/// caption: the title on top, the view and the note below, a 10 mm scale bar, and the colour
+/// bar (blue-white-red, labelled at both ends and the middle) on the right.
+pub fn render_captioned(
+    vertices: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    vertex_scalars: Option<&[f64]>,
+    edges: &[[u32; 2]],
+    view: View,
+    size: (u32, u32),
+    caption: &Caption,
+) -> RgbImage {
+    let (w, h) = size;
+    let bar_w = if caption.colours.is_some() { 150 } else { 0 };
+    let inner = (
+        w.saturating_sub(bar_w).max(64),
+        h.saturating_sub(110).max(64),
+    );
+    let picture = render_with_edges(vertices, triangles, vertex_scalars, edges, view, inner);
+    let mut img = RgbImage::from_pixel(w, h, image::Rgb([255, 255, 255]));
+    image::imageops::overlay(&mut img, &picture, 0, 60);
+    let per_mm = pixels_per_unit(vertices, view, inner);
+    draw_caption(&mut img, caption, per_mm, bar_w, inner);
+    img
+}
+
+fn draw_caption(img: &mut RgbImage, caption: &Caption, per_mm: f64, bar_w: u32, inner: (u32, u32)) {
+    use plotters::prelude::*;
+    crate::plot::init_fonts();
+    let (w, h) = img.dimensions();
+    let root = BitMapBackend::with_buffer(&mut **img, (w, h)).into_drawing_area();
+    let font = |px: u32| ("sans-serif", px).into_font().color(&BLACK);
+    let _ = root.draw(&Text::new(caption.title.clone(), (12, 14), font(22)));
+    let bottom = 60 + inner.1 as i32;
+    let _ = root.draw(&Text::new(
+        format!("view: {}", caption.view),
+        (12, bottom + 8),
+        font(16),
+    ));
+    if let Some(note) = &caption.note {
+        let _ = root.draw(&Text::new(note.clone(), (12, bottom + 28), font(16)));
+    }
+    // 10 mm scale bar at the bottom right of the picture.
+    let len = (10.0 * per_mm).round() as i32;
+    if len > 4 && len < inner.0 as i32 / 2 {
+        let x1 = inner.0 as i32 - 20;
+        let y = bottom + 16;
+        let _ = root.draw(&PathElement::new(
+            vec![(x1 - len, y), (x1, y)],
+            BLACK.stroke_width(3),
+        ));
+        let _ = root.draw(&Text::new("10 mm", (x1 - len, y + 6), font(15)));
+    }
+    if let Some((lo, hi, label)) = &caption.colours {
+        let x0 = (w - bar_w) as i32 + 20;
+        let (top, bot) = (80i32, 60 + inner.1 as i32 - 20);
+        for y in top..bot {
+            let t = 1.0 - (y - top) as f64 / (bot - top) as f64;
+            let c = colour_map(t).map(|k| (255.0 * k).round() as u8);
+            let _ = root.draw(&Rectangle::new(
+                [(x0, y), (x0 + 24, y + 1)],
+                RGBColor(c[0], c[1], c[2]).filled(),
+            ));
+        }
+        let _ = root.draw(&Rectangle::new(
+            [(x0, top), (x0 + 24, bot)],
+            BLACK.stroke_width(1),
+        ));
+        for (t, v) in [(0.0, *hi), (0.5, 0.5 * (lo + hi)), (1.0, *lo)] {
+            let y = top + ((bot - top) as f64 * t) as i32;
+            let _ = root.draw(&Text::new(format!("{v:.3}"), (x0 + 30, y - 8), font(15)));
+        }
+        let _ = root.draw(&Text::new(label.clone(), (x0 - 10, top - 24), font(15)));
+    }
+    let _ = root.present();
+}
+
 /// Encodes `img` as PNG and writes it whole or not at all.
 ///
 /// # Errors

@@ -43,7 +43,8 @@ pub struct Args {
     /// Output directory.
     #[arg(long)]
     pub out: PathBuf,
-    /// Fill-reducing ordering: auto (nested dissection for 3D, minimum degree for 2D), amd, nd.
+    /// Fill-reducing ordering: auto (nested dissection for 3D models of more than 3,000
+    /// equations, approximate minimum degree otherwise), amd, nd.
     #[arg(long, default_value = "auto")]
     pub ordering: String,
     /// Factorization arithmetic: auto (mixed for 100k equations and more), double, mixed

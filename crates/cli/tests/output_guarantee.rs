@@ -114,7 +114,9 @@ fn a_full_disk_leaves_no_output_and_names_the_file() {
         let o = maxillo(&a);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        let errors: Vec<&str> = err.lines().filter(|l| l.starts_with("error:")).collect();
+        assert_eq!(errors.len(), 1, "one error paragraph: {err}");
+        let err = errors[0];
         assert!(
             err.contains(&format!("{}/", p(&out))),
             "the file is named: {err}"
@@ -131,7 +133,7 @@ fn a_full_disk_leaves_no_output_and_names_the_file() {
 fn an_interrupted_run_leaves_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("demo");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_maxillo"))
+    let child = Command::new(env!("CARGO_BIN_EXE_maxillo"))
         .args(["demo", "--out", p(&out)])
         .stderr(Stdio::piped())
         .stdout(Stdio::null())
