@@ -5,6 +5,7 @@
 //! and never reads a file.
 
 pub mod assembly;
+pub mod check;
 pub mod element;
 pub mod generate;
 pub mod material;

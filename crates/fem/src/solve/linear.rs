@@ -135,11 +135,14 @@ pub fn element_stiffness(model: &Model, e: usize) -> Result<DMatrix<f64>, SolveE
         .map_err(|s| element_error(model, e, s))
 }
 
-/// Checks every element's Jacobian at its quadrature points and nodes.
+/// Checks the model's invariants ([`Model::check`]), then every element's Jacobian at its
+/// quadrature points and nodes.
 ///
 /// # Errors
-/// [`SolveError::Element`] naming the first inverted or degenerate element.
+/// [`SolveError::Model`] for a broken invariant; [`SolveError::Element`] naming the first
+/// inverted or degenerate element.
 pub fn check_elements(model: &Model) -> Result<(), SolveError> {
+    model.check()?;
     (0..model.mesh.elements.len())
         .into_par_iter()
         .try_for_each(|e| {

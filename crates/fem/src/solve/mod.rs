@@ -15,6 +15,9 @@ use crate::element::stiffness::ElementError;
 /// Why a model could not be solved. Entities are named by their user labels.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SolveError {
+    /// The model breaks an invariant (see [`crate::model::Model::check`]).
+    #[error(transparent)]
+    Model(#[from] crate::check::ModelError),
     #[error("element {element} ({kind}): {source}")]
     Element {
         element: u64,
