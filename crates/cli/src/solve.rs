@@ -106,7 +106,14 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
     };
     let threads = match args.threads {
         Some(0) => bail!("--threads 0: expected at least 1 thread"),
-        Some(n) => n,
+        Some(n) => {
+            // Assembly and recovery run on rayon's pool, the factorization on faer's
+            // threads: both get n. (Already built when called from `demo`: then it stays.)
+            let _ = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build_global();
+            n
+        }
         None => rayon::current_num_threads(),
     };
     let precision = match args.precision.to_ascii_lowercase().as_str() {
