@@ -127,8 +127,9 @@ pub struct SurfacesArgs {
     /// Fill enclosed cavities (airway, sinuses) before extraction.
     #[arg(long)]
     pub fill_cavities: bool,
-    /// Taubin smoothing iterations (0: none).
-    #[arg(long, default_value_t = 0)]
+    /// Taubin smoothing iterations (0: none; 0 ..= 1000). Smoothing removes the voxel
+    /// staircase and keeps the enclosed volume.
+    #[arg(long, default_value_t = 10)]
     pub smooth: usize,
     /// Target triangle count per surface (quadric decimation; 0: none).
     #[arg(long, default_value_t = 0)]
@@ -520,6 +521,9 @@ pub fn surfaces(a: &SurfacesArgs) -> Result<Value> {
     if a.components == 0 {
         bail!("--components must be at least 1");
     }
+    if a.smooth > 1000 {
+        bail!("--smooth {}: expected 0 ..= 1000 iterations", a.smooth);
+    }
     let progress = Progress::new();
     let mut times = Timings::default();
     let (vol, skin, skull) = read_and_extract(a, &mut times, &progress)?;
@@ -592,7 +596,7 @@ pub fn demo(out: &Path) -> Result<Value> {
         bone_threshold: 300.0,
         components: 1,
         fill_cavities: false,
-        smooth: 0,
+        smooth: 10,
         decimate: 0,
         format: "stl".into(),
     };
@@ -609,7 +613,36 @@ pub fn demo(out: &Path) -> Result<Value> {
             (View::Profile, "profile"),
             (three_quarter, "three_quarter"),
         ] {
-            let img = render::render(&mesh.vertices, &mesh.triangles, None, view, (600, 600));
+            let caption = render::Caption {
+                title: format!(
+                    "Synthetic head CT (1.5 mm voxels): {name} surface at {} HU",
+                    if name == "skin" {
+                        sa.skin_threshold
+                    } else {
+                        sa.bone_threshold
+                    }
+                ),
+                view: match tag {
+                    "front" => "front".into(),
+                    "profile" => "profile, from the patient's right".into(),
+                    _ => "three-quarter, from the patient's front left".into(),
+                },
+                colours: None,
+                note: Some(format!(
+                    "{} triangles, {} smoothing iterations; LPS (x left, y post., z sup.)",
+                    mesh.triangles.len(),
+                    sa.smooth
+                )),
+            };
+            let img = render::render_captioned(
+                &mesh.vertices,
+                &mesh.triangles,
+                None,
+                &[],
+                view,
+                (700, 700),
+                &caption,
+            );
             let path = dir.join(format!("{name}_{tag}.png"));
             render::save_png(&img, &path)?;
             pictures.push(format!("ct/{name}_{tag}.png"));

@@ -96,7 +96,8 @@ pub fn mesh_panels(path: &Path, panels: &[MeshPanel], columns: usize, title: &st
             chart
                 .configure_mesh()
                 .disable_mesh()
-                .x_desc("mm")
+                .x_desc("x (mm)")
+                .y_desc("y (mm)")
                 .label_style(("sans-serif", 12))
                 .draw()
                 .map_err(|e| anyhow!("{e}"))?;
@@ -142,13 +143,19 @@ pub fn lines(path: &Path, title: &str, xlabel: &str, ylabel: &str, curves: &[Cur
         ymax = ymin + 1.0;
     }
     let pad = 0.05 * (ymax - ymin);
+    // Room above the curves for the legend, so it never sits on them.
+    let legend_room = if curves.len() > 1 {
+        (0.08 + 0.07 * curves.len() as f64) * (ymax - ymin)
+    } else {
+        0.0
+    };
     png(path, (900, 600), |root| {
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 22))
             .margin(16)
             .x_label_area_size(44)
             .y_label_area_size(70)
-            .build_cartesian_2d(xmin..xmax, ymin - pad..ymax + pad)
+            .build_cartesian_2d(xmin..xmax, ymin - pad..ymax + pad + legend_room)
             .map_err(|e| anyhow!("{e}"))?;
         chart
             .configure_mesh()
@@ -180,6 +187,7 @@ pub fn lines(path: &Path, title: &str, xlabel: &str, ylabel: &str, curves: &[Cur
         if curves.len() > 1 {
             chart
                 .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 14))

@@ -39,20 +39,9 @@ impl View {
 /// Renders a triangle surface (`vertices` in mm, `triangles` as index triples).
 ///
 /// With `vertex_scalars` (one per vertex), colours follow a blue-white-red map over the
-/// scalars' range; without, the surface is light grey. The mesh is scaled to fill the
-/// picture with a 5% margin; `size` is (width, height) in pixels. Empty meshes give a
-/// white picture.
-pub fn render(
-    vertices: &[[f64; 3]],
-    triangles: &[[u32; 3]],
-    vertex_scalars: Option<&[f64]>,
-    view: View,
-    size: (u32, u32),
-) -> RgbImage {
-    render_with_edges(vertices, triangles, vertex_scalars, &[], view, size)
-}
-
-/// As [`render`], with the line segments `edges` (vertex index pairs, e.g. the element edges
+/// scalars' range (NaN: grey); without, the surface is light grey. The mesh is scaled to fill
+/// the picture with a 5% margin; `size` is (width, height) in pixels. Empty meshes give a
+/// white picture. The line segments `edges` (vertex index pairs, e.g. the element edges
 /// of the surface) drawn in dark grey where they are not hidden by the surface.
 pub fn render_with_edges(
     vertices: &[[f64; 3]],
@@ -261,7 +250,7 @@ fn draw_caption(img: &mut RgbImage, caption: &Caption, per_mm: f64, bar_w: u32, 
     // 10 mm scale bar at the bottom right of the picture.
     let len = (10.0 * per_mm).round() as i32;
     if len > 4 && len < inner.0 as i32 / 2 {
-        let x1 = inner.0 as i32 - 20;
+        let x1 = inner.0 as i32 - 60;
         let y = bottom + 16;
         let _ = root.draw(&PathElement::new(
             vec![(x1 - len, y), (x1, y)],
@@ -383,7 +372,7 @@ mod tests {
         ];
         let tris = [[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]];
         let dark = |img: &RgbImage| img.pixels().filter(|p| p.0[0] < 100).count();
-        let plain = render(&v, &tris, None, View::Front, (64, 64));
+        let plain = render_with_edges(&v, &tris, None, &[], View::Front, (64, 64));
         // the front square's diagonal 1-3 is visible, the back square's 5-7 is hidden
         let front = render_with_edges(&v, &tris, None, &[[1, 3]], View::Front, (64, 64));
         let back = render_with_edges(&v, &tris, None, &[[5, 7]], View::Front, (64, 64));
@@ -395,7 +384,7 @@ mod tests {
     #[test]
     fn a_triangle_is_drawn_and_shaded() {
         let v = [[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [0.0, 0.0, 10.0]];
-        let img = render(&v, &[[0, 1, 2]], None, View::Front, (64, 64));
+        let img = render_with_edges(&v, &[[0, 1, 2]], None, &[], View::Front, (64, 64));
         let grey = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
         assert!(grey > 64 * 64 / 4, "{grey} pixels drawn");
     }
