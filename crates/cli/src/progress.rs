@@ -32,6 +32,28 @@ impl Progress {
         }
     }
 
+    /// Shows how far a long job is (`fraction` of 1): on a terminal as a bar with the
+    /// percentage and the estimated time left; otherwise `line` is printed on stderr.
+    pub fn fraction(&self, fraction: f64, line: &str) {
+        crate::output::set_phase(line);
+        match &self.bar {
+            Some(b) => {
+                if b.length().is_none() {
+                    b.set_length(1000);
+                    b.set_style(
+                        ProgressStyle::with_template(
+                            "{spinner} {elapsed:>4} [{bar:30}] {percent:>3}% ETA {eta} {msg}",
+                        )
+                        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+                    );
+                }
+                b.set_position((1000.0 * fraction.clamp(0.0, 1.0)) as u64);
+                b.set_message(line.to_string());
+            }
+            None => eprintln!("{line}"),
+        }
+    }
+
     pub fn finish(&self) {
         if let Some(b) = &self.bar {
             b.finish_and_clear();

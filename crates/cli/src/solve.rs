@@ -160,7 +160,7 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
                 run.velocity = None;
                 StepResult::Linear(s)
             }),
-            _ => run.nonlinear_step(i, step, &options, mass),
+            _ => run.nonlinear_step(i, step, &options, mass, &progress),
         };
         if let Some(e) = run.write_failure.take() {
             progress.finish();
@@ -284,6 +284,30 @@ struct Run<'m> {
     warnings: Vec<String>,
 }
 
+/// Shows a converged increment: a bar with the step's percentage and ETA on a terminal, one
+/// line on stderr otherwise.
+fn report_increment(
+    progress: &Progress,
+    index: usize,
+    step: &maxillo_fem::model::Step,
+    r: &IncrementRecord,
+    total: f64,
+) {
+    let fraction = if total > 0.0 { r.time / total } else { 1.0 };
+    let line = format!(
+        "step {} ({}) increment {}: time {:.4e} of {:.4e} ({:.0}%), {} iterations, {} cutbacks",
+        index + 1,
+        step.name,
+        r.number,
+        r.time,
+        total,
+        100.0 * fraction,
+        r.iterations,
+        r.cutbacks
+    );
+    progress.fraction(fraction, &line);
+}
+
 pub(crate) fn increment_json(r: &IncrementRecord) -> serde_json::Value {
     json!({
         "increment": r.number,
@@ -341,6 +365,7 @@ impl<'m> Run<'m> {
         step: &maxillo_fem::model::Step,
         options: &Options,
         mass: MassKind,
+        progress: &Progress,
     ) -> Result<StepResult, SolveError> {
         let model = self.model;
         let reuse = matches!(&self.system, Some(s) if s.same_constraints(step));
@@ -360,6 +385,7 @@ impl<'m> Run<'m> {
         let result = match &step.procedure {
             Procedure::Static(inc) => {
                 let mut cb = |r: &IncrementRecord, u: &[f64]| {
+                    report_increment(progress, index, step, r, inc.total);
                     self.current.push(increment_json(r));
                     if write_error.is_none() {
                         if let Err(e) = self.write_increment(index, r.number, r.time, u, None) {
@@ -386,6 +412,7 @@ impl<'m> Run<'m> {
             Procedure::Dynamic(d) => {
                 let v0 = self.velocity.take();
                 let mut cb = |r: &DynamicRecord, st: &DynamicState| {
+                    report_increment(progress, index, step, &r.increment, d.total);
                     let mut j = increment_json(&r.increment);
                     j["kinetic_energy"] = json!(r.kinetic);
                     j["internal_energy"] = json!(r.internal);

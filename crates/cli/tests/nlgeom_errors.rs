@@ -35,7 +35,10 @@ fn deck(material: &str, history: &str) -> String {
 fn expect_failure(out: &Output, needles: &[&str]) -> String {
     let err = String::from_utf8_lossy(&out.stderr).to_string();
     assert_eq!(out.status.code(), Some(2), "exit code; stderr: {err}");
-    assert_eq!(err.trim().lines().count(), 1, "one paragraph: {err}");
+    // Progress lines (one per converged increment) may precede the one error paragraph.
+    let errors: Vec<&str> = err.lines().filter(|l| !l.starts_with("step ")).collect();
+    assert_eq!(errors.len(), 1, "one paragraph: {err}");
+    assert!(errors[0].starts_with("error: "), "{err}");
     for n in needles {
         assert!(err.contains(n), "{n:?} not in {err:?}");
     }
