@@ -190,7 +190,100 @@ fn default_model() -> ModelArgs {
 }
 
 /// Validates the shared options into a setup (everything checked before any work).
+/// Checks a value against its meaningful range before any work (`what` says why).
+fn in_range(flag: &str, value: f64, lo: f64, hi: f64, what: &str) -> Result<()> {
+    if !(value.is_finite() && (lo..=hi).contains(&value)) {
+        bail!("{flag} = {value:?}: expected {lo:?} ..= {hi:?} ({what})");
+    }
+    Ok(())
+}
+
+/// The ranges of the airway options: physically meaningful bounds, so an absurd value fails
+/// at once instead of after minutes of integration.
+fn check_model_ranges(m: &ModelArgs, young: f64) -> Result<()> {
+    in_range(
+        "--young",
+        young,
+        100.0,
+        1e7,
+        "Pa; soft tissue is 1 to 100 kPa",
+    )?;
+    in_range(
+        "--poisson",
+        m.poisson,
+        0.0,
+        0.4999,
+        "nearly incompressible tissue is 0.45 to 0.4999",
+    )?;
+    in_range(
+        "--density",
+        m.density,
+        100.0,
+        1e4,
+        "kg/m^3; soft tissue is about 1000",
+    )?;
+    in_range(
+        "--air-density",
+        m.air_density,
+        0.1,
+        10.0,
+        "kg/m^3; air is about 1.2",
+    )?;
+    in_range(
+        "--separation-ratio",
+        m.separation_ratio,
+        1.0,
+        3.0,
+        "separation area over the minimum area",
+    )?;
+    in_range(
+        "--rtol",
+        m.rtol,
+        1e-10,
+        0.1,
+        "relative tolerance of the integrator",
+    )?;
+    in_range(
+        "--cpap",
+        m.cpap,
+        -1000.0,
+        5000.0,
+        "Pa gauge; clinical CPAP is 400 to 2000 Pa",
+    )?;
+    if let Some(w) = m.width {
+        in_range(
+            "--width",
+            w,
+            1e-3,
+            0.1,
+            "m; the airway is a few centimetres wide",
+        )?;
+    }
+    in_range("--along", m.along as f64, 1.0, 1000.0, "elements")?;
+    in_range("--through", m.through as f64, 1.0, 100.0, "elements")?;
+    in_range(
+        "--max-steps",
+        m.max_steps as f64,
+        1.0,
+        1e8,
+        "integrator steps",
+    )?;
+    Ok(())
+}
+
+/// The pressure drop of a breath, Pa: up to a tenth of an atmosphere.
+fn check_pressure(flag: &str, p: f64) -> Result<()> {
+    in_range(
+        flag,
+        p,
+        -1e4,
+        1e4,
+        "Pa; breathing pressure drops are tens to thousands of Pa",
+    )
+}
+
 fn setup_of(m: &ModelArgs, young: f64, command: Breath) -> Result<Setup> {
+    check_model_ranges(m, young)?;
     let mut geometry = match &m.geometry {
         Some(path) => {
             let text = std::fs::read_to_string(path)
@@ -250,8 +343,16 @@ fn setup_of(m: &ModelArgs, young: f64, command: Breath) -> Result<Setup> {
 }
 
 fn command_of(a: &SimulateArgs) -> Result<Breath> {
-    if !(a.time_scale.is_finite() && a.time_scale > 0.0) {
-        bail!("--time-scale = {} is invalid: expected > 0", a.time_scale);
+    in_range(
+        "--time-scale",
+        a.time_scale,
+        0.01,
+        100.0,
+        "1 is the paper's 0.25 s breath",
+    )?;
+    check_pressure("--pmax", a.pmax)?;
+    if let Some(p) = a.constant {
+        check_pressure("--constant", p)?;
     }
     let cmd = if let Some(p) = a.constant {
         Breath::Constant {
@@ -277,6 +378,12 @@ fn simulate_command(a: &SimulateArgs) -> Result<Value> {
     let command = command_of(a)?;
     let setup = setup_of(&a.model, a.young, command)?;
     let sim = simulate(&setup)?;
+    let flows: Vec<f64> = sim
+        .records
+        .iter()
+        .flat_map(|r| [r.flow, r.min_area])
+        .collect();
+    output::check_finite("the simulated flows and areas", &flows)?;
     let t_write = Instant::now();
     write_simulation(&a.out, &setup, &sim)?;
     let write_s = t_write.elapsed().as_secs_f64();
@@ -458,8 +565,18 @@ fn sweep_command(a: &SweepArgs) -> Result<Value> {
     if a.pmax.is_empty() || a.young.is_empty() {
         bail!("--pmax and --young need at least one value each");
     }
-    if !(a.time_scale.is_finite() && a.time_scale > 0.0) {
-        bail!("--time-scale = {} is invalid: expected > 0", a.time_scale);
+    in_range(
+        "--time-scale",
+        a.time_scale,
+        0.01,
+        100.0,
+        "1 is the paper's 0.25 s breath",
+    )?;
+    for &p in &a.pmax {
+        check_pressure("--pmax", p)?;
+    }
+    for &e in &a.young {
+        check_model_ranges(&a.model, e)?;
     }
     let mut setups = Vec::new();
     for &e in &a.young {
@@ -571,6 +688,7 @@ fn pcrit_command(a: &PcritArgs) -> Result<Value> {
     if !a.pmax.is_finite() || a.pmax <= 0.0 {
         bail!("--pmax = {} is invalid: expected > 0 Pa", a.pmax);
     }
+    check_pressure("--pmax", a.pmax)?;
     let setup = setup_of(
         &a.model,
         a.young,

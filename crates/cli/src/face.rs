@@ -493,8 +493,8 @@ struct MuscleEntry {
 fn muscle_inputs(args: &MuscleArgs) -> Result<Vec<(String, f64, f64)>> {
     let check = |name: &str, force: f64, activation: f64, place: &str| -> Result<()> {
         muscles::resolve(name).with_context(|| place.to_string())?;
-        if !(force.is_finite() && force >= 0.0) {
-            bail!("{place}: force {force} N for {name} is invalid: expected a finite force >= 0 N (it pulls along the fibres toward the bone insertion)");
+        if !(force.is_finite() && (0.0..=1000.0).contains(&force)) {
+            bail!("{place}: force {force:?} N for {name} is invalid: expected 0 ..= 1000 N (it pulls along the fibres toward the bone insertion; facial muscles pull a few newtons)");
         }
         if !(0.0..=1.0).contains(&activation) {
             bail!("{place}: activation {activation} for {name} is invalid: expected 0 (rest) ..= 1 (full activation)");
@@ -639,6 +639,7 @@ pub fn muscle(args: &MuscleArgs) -> Result<serde_json::Value> {
         Deformation::Small
     };
     let run = solve_muscles(&params, &inputs, deformation)?;
+    output::check_finite("the muscle solve's displacements", run.solution.u())?;
     let check = if args.nonlinear || args.no_mesh_check || params.columns > 48 {
         None
     } else {

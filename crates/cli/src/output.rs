@@ -378,6 +378,20 @@ pub fn describe_folder(dir: &Path) -> String {
     )
 }
 
+/// Refuses to write results that are not finite numbers.
+///
+/// # Errors
+/// Naming `what` and the first non-finite value's index.
+pub fn check_finite(what: &str, values: &[f64]) -> Result<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(i) => bail!(
+            "{what} are not finite (value {i} is {}): the inputs are outside what the model can represent; nothing was written",
+            values[i]
+        ),
+        None => Ok(()),
+    }
+}
+
 /// Writes a file whole or not at all: the content goes to a unique hidden name beside the
 /// target, which is renamed over the target once complete. Errors name the target file.
 pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {

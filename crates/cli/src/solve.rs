@@ -206,6 +206,9 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
             return Err(anyhow!("{e}"));
         }
     }
+    if let Some(last) = run.results.last() {
+        output::check_finite("the displacements", last.u())?;
+    }
     progress.phase("writing results");
     let t = Instant::now();
     let labels = &model.mesh.node_labels;

@@ -78,7 +78,7 @@ fn bad_input_is_rejected_cleanly() {
     fails(
         &["airway", "simulate", "--air-density", "0", "--out", o],
         &out,
-        "air density",
+        "air-density",
     );
     let geo = tmp.path().join("crossing.toml");
     std::fs::write(

@@ -57,7 +57,7 @@ fn negative_force_and_activation_out_of_range() {
             o,
         ],
         &out,
-        &["force -1", ">= 0"],
+        &["force -1", "0 ..= 1000 N"],
     );
     for a in ["1.5", "-0.1"] {
         expect_failure(
