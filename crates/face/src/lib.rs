@@ -7,9 +7,11 @@
 //! [`atlas`] meshes the soft tissue between the head's skull and skin (lower and middle
 //! face, two layers of hexahedra and wedges) into a finite-element model with the sets
 //! registration and osteotomy work on; [`muscles`] names the six facial muscles, their
-//! paths and forces; [`quality`] measures the mesh.
+//! paths and forces; [`quality`] measures the mesh; [`patient`] adapts the atlas to a
+//! patient's CT skin and skull surfaces (Mesh-Matching).
 
 pub mod anatomy;
 pub mod atlas;
 pub mod muscles;
+pub mod patient;
 pub mod quality;

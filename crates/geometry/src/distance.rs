@@ -367,6 +367,21 @@ impl SurfaceDistance {
         Some(if s < 0.0 { -c.distance } else { c.distance })
     }
 
+    /// The surface's vertices.
+    pub fn vertices(&self) -> &[V3] {
+        &self.vertices
+    }
+
+    /// The angle-weighted unit pseudo-normal of vertex `v`.
+    pub fn vertex_normal(&self, v: usize) -> V3 {
+        self.vertex_normals[v]
+    }
+
+    /// The surface's triangles.
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
     /// The outward unit normal of triangle `t`.
     pub fn face_normal(&self, t: usize) -> V3 {
         self.face_normals[t]

@@ -129,11 +129,7 @@ impl CellKind {
                     [-1., 1., 1.],
                 ];
                 for (a, s) in S.iter().enumerate() {
-                    let f = [
-                        1.0 + s[0] * xi[0],
-                        1.0 + s[1] * xi[1],
-                        1.0 + s[2] * xi[2],
-                    ];
+                    let f = [1.0 + s[0] * xi[0], 1.0 + s[1] * xi[1], 1.0 + s[2] * xi[2]];
                     out[a] = [
                         0.125 * s[0] * f[1] * f[2],
                         0.125 * s[1] * f[0] * f[2],
@@ -201,9 +197,7 @@ pub struct CellQuality {
 impl CellQuality {
     pub fn of(kind: CellKind, x: &[V3]) -> CellQuality {
         CellQuality {
-            min_det: jacobians(kind, x)
-                .into_iter()
-                .fold(f64::INFINITY, f64::min),
+            min_det: jacobians(kind, x).into_iter().fold(f64::INFINITY, f64::min),
             scaled_jacobian: scaled_jacobian(kind, x),
         }
     }

@@ -234,9 +234,15 @@ mod tests {
     #[test]
     fn constant_coefficients_translate() {
         let mut l = Lattice::covering([-5.0; 3], [5.0; 3], 2.5);
-        l.coefficients.iter_mut().for_each(|c| *c = [1.0, -2.0, 0.5]);
+        l.coefficients
+            .iter_mut()
+            .for_each(|c| *c = [1.0, -2.0, 0.5]);
         let d = l.displacement([1.2, -3.3, 4.9]);
         assert!((d[0] - 1.0).abs() < 1e-13 && (d[1] + 2.0).abs() < 1e-13);
-        assert!(l.gradient([0.3, 0.1, -2.0]).iter().flatten().all(|v| v.abs() < 1e-12));
+        assert!(l
+            .gradient([0.3, 0.1, -2.0])
+            .iter()
+            .flatten()
+            .all(|v| v.abs() < 1e-12));
     }
 }

@@ -54,16 +54,18 @@ pub mod elastic;
 pub mod elements;
 pub mod ffd;
 pub mod matching;
+pub mod regulariser;
 pub mod repair;
 pub mod similarity;
 
-pub use elastic::{ElasticOptions, Group, LevelReport};
+pub use elastic::{Correspondence, ElasticOptions, Group, LevelReport};
 pub use elements::{boundary_triangles, jacobians, scaled_jacobian, Cell, CellKind, CellQuality};
 pub use ffd::{ElasticTransform, Lattice};
 pub use matching::{
     align, mesh_matching, surface, GroupStats, MatchInput, MatchOptions, MatchReport, MeshMatch,
     Timings,
 };
+pub use regulariser::Smoothness;
 pub use repair::{invalid_cells, repair, NodeConstraint, RepairOptions, RepairReport};
 pub use similarity::{icp, umeyama, IcpOptions, Similarity};
 

@@ -8,7 +8,10 @@ use maxillo_geometry::SurfaceDistance;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::elastic::{fit_level, sample_target, ElasticOptions, Group, LevelData, LevelReport};
+use crate::elastic::{
+    fit_level, orientation, sample_target, Correspondence, ElasticOptions, Group, LevelData,
+    LevelReport,
+};
 use crate::elements::Cell;
 use crate::ffd::{ElasticTransform, Lattice};
 use crate::repair::{repair, NodeConstraint, RepairOptions, RepairReport};
@@ -24,6 +27,8 @@ pub struct MatchInput<'a> {
     pub cells: &'a [Cell],
     pub groups: Vec<Group<'a>>,
     pub directions: &'a [Option<V3>],
+    /// Point correspondences (e.g. landmarks found on the target) fitted with the groups.
+    pub correspondences: Vec<Correspondence>,
 }
 
 /// Options of [`mesh_matching`].
@@ -273,7 +278,11 @@ pub fn align(input: &MatchInput, opt: &MatchOptions) -> Result<(Similarity, f64,
 }
 
 /// Runs the elastic levels after `transform.similarity`, appending each fitted lattice.
-pub fn elastic(input: &MatchInput, transform: &mut ElasticTransform, opt: &ElasticOptions) -> Vec<LevelReport> {
+pub fn elastic(
+    input: &MatchInput,
+    transform: &mut ElasticTransform,
+    opt: &ElasticOptions,
+) -> Vec<LevelReport> {
     let n = input.points.len();
     let mut data_of = vec![usize::MAX; n];
     let mut data_nodes = Vec::new();
@@ -298,16 +307,29 @@ pub fn elastic(input: &MatchInput, transform: &mut ElasticTransform, opt: &Elast
                 .collect::<Vec<[u32; 3]>>(),
         );
     }
-    let ys: Vec<V3> = input.points.iter().map(|&p| transform.similarity.apply(p)).collect();
-    let (lo, hi) = ys.iter().fold(
-        ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]),
-        |(l, h), p| (min(l, *p), max(h, *p)),
-    );
+    let ys: Vec<V3> = input
+        .points
+        .iter()
+        .map(|&p| transform.similarity.apply(p))
+        .collect();
+    let (lo, hi) = ys
+        .iter()
+        .fold(([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]), |(l, h), p| {
+            (min(l, *p), max(h, *p))
+        });
     let mut reports = Vec::new();
     for (l, &h) in opt.spacings.iter().enumerate() {
-        let lambda = opt.lambda.get(l).or(opt.lambda.last()).copied().unwrap_or(1.0);
+        let lambda = opt
+            .lambda
+            .get(l)
+            .or(opt.lambda.last())
+            .copied()
+            .unwrap_or(1.0);
         let mut lattice = Lattice::covering(lo, hi, h);
-        let base: Vec<V3> = data_nodes.par_iter().map(|&a| transform.apply(input.points[a])).collect();
+        let base: Vec<V3> = data_nodes
+            .par_iter()
+            .map(|&a| transform.apply(input.points[a]))
+            .collect();
         let supports = data_nodes.iter().map(|&a| lattice.support(ys[a])).collect();
         let samples = input
             .groups
@@ -318,8 +340,19 @@ pub fn elastic(input: &MatchInput, transform: &mut ElasticTransform, opt: &Elast
                     return Vec::new();
                 }
                 let pos: Vec<V3> = index[g].iter().map(|&i| base[i]).collect();
-                sample_target(group.target, &pos, opt.symmetric_max_distance, opt.symmetric_cell)
+                sample_target(
+                    group.target,
+                    &pos,
+                    opt.symmetric_max_distance,
+                    opt.symmetric_cell,
+                )
             })
+            .collect();
+        let orient = input
+            .groups
+            .iter()
+            .zip(&surfaces)
+            .map(|(g, t)| orientation(g.target, &base, t))
             .collect();
         let data = LevelData {
             groups: &input.groups,
@@ -328,6 +361,20 @@ pub fn elastic(input: &MatchInput, transform: &mut ElasticTransform, opt: &Elast
             base,
             supports,
             samples,
+            orientation: orient,
+            pairs: input
+                .correspondences
+                .iter()
+                .map(|p| {
+                    let y = transform.similarity.apply(p.source);
+                    (
+                        transform.apply(p.source),
+                        lattice.support(y),
+                        p.target,
+                        p.weight,
+                    )
+                })
+                .collect(),
         };
         reports.push(fit_level(&data, &mut lattice, lambda, opt));
         transform.levels.push(lattice);
@@ -371,7 +418,11 @@ pub fn mesh_matching(input: &MatchInput, opt: &MatchOptions) -> Result<MeshMatch
     let levels = elastic(input, &mut transform, &opt.elastic);
     timings.elastic_s = t1.elapsed().as_secs_f64();
     let t2 = Instant::now();
-    let mut points: Vec<V3> = input.points.par_iter().map(|&p| transform.apply(p)).collect();
+    let mut points: Vec<V3> = input
+        .points
+        .par_iter()
+        .map(|&p| transform.apply(p))
+        .collect();
     let directions = map_directions(input, &transform);
     timings.apply_s = t2.elapsed().as_secs_f64();
     let groups_registered = group_stats(input, &points);
@@ -427,7 +478,10 @@ pub fn map_directions(input: &MatchInput, transform: &ElasticTransform) -> Vec<O
 ///
 /// # Errors
 /// [`MatchError::Surface`] naming the surface when it is empty or malformed.
-pub fn surface(name: &str, mesh: &maxillo_geometry::TriMesh) -> Result<SurfaceDistance, MatchError> {
+pub fn surface(
+    name: &str,
+    mesh: &maxillo_geometry::TriMesh,
+) -> Result<SurfaceDistance, MatchError> {
     SurfaceDistance::new(mesh).map_err(|e| MatchError::Surface {
         name: name.to_string(),
         source: e,

@@ -90,7 +90,11 @@ struct Mesh<'a> {
 
 impl Mesh<'_> {
     fn coords(&self, c: usize) -> Vec<V3> {
-        self.cells[c].nodes.iter().map(|&a| self.points[a]).collect()
+        self.cells[c]
+            .nodes
+            .iter()
+            .map(|&a| self.points[a])
+            .collect()
     }
 
     fn quality(&self, c: usize) -> CellQuality {
@@ -226,16 +230,18 @@ pub fn repair(
     while !bad.is_empty() && sweeps < opt.sweeps {
         sweeps += 1;
         let mut nodes: Vec<usize> = bad.iter().flat_map(|&c| cells[c].nodes.clone()).collect();
+        nodes.sort_unstable();
+        nodes.dedup();
         for _ in 0..ring {
             let more: Vec<usize> = nodes
                 .iter()
-                .flat_map(|&a| mesh.node_cells[a].clone())
-                .flat_map(|c| cells[c].nodes.clone())
+                .flat_map(|&a| mesh.node_cells[a].iter())
+                .flat_map(|&c| cells[c].nodes.iter().copied())
                 .collect();
             nodes.extend(more);
+            nodes.sort_unstable();
+            nodes.dedup();
         }
-        nodes.sort_unstable();
-        nodes.dedup();
         for a in nodes {
             match constraints.get(a).copied().unwrap_or(NodeConstraint::Free) {
                 NodeConstraint::Fixed => {}
@@ -307,7 +313,12 @@ mod tests {
         for k in 0..n - 1 {
             for j in 0..n - 1 {
                 for i in 0..n - 1 {
-                    let b = [id(i, j, k), id(i + 1, j, k), id(i + 1, j + 1, k), id(i, j + 1, k)];
+                    let b = [
+                        id(i, j, k),
+                        id(i + 1, j, k),
+                        id(i + 1, j + 1, k),
+                        id(i, j + 1, k),
+                    ];
                     let mut nodes = b.to_vec();
                     nodes.extend(b.iter().map(|&a| a + n * n));
                     cells.push(Cell {
@@ -330,7 +341,16 @@ mod tests {
         assert!(bad.len() >= 4 && min < 0.0, "{} {min}", bad.len());
         let mut cons = vec![NodeConstraint::Fixed; p.len()];
         cons[a] = NodeConstraint::Free;
-        let rep = repair(&mut p, &cells, &cons, &|_, x| x, &RepairOptions { floor: 0.3, sweeps: 20 });
+        let rep = repair(
+            &mut p,
+            &cells,
+            &cons,
+            &|_, x| x,
+            &RepairOptions {
+                floor: 0.3,
+                sweeps: 20,
+            },
+        );
         assert_eq!(rep.invalid_before, bad.len());
         assert_eq!(rep.invalid_after, 0, "{rep:?}");
         assert!(rep.min_scaled_jacobian_after >= 0.3);

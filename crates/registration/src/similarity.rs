@@ -42,7 +42,10 @@ impl Similarity {
 
     /// The transformed point.
     pub fn apply(&self, x: V3) -> V3 {
-        add(scale(mat_vec(&self.rotation, x), self.scale), self.translation)
+        add(
+            scale(mat_vec(&self.rotation, x), self.scale),
+            self.translation,
+        )
     }
 
     /// The linear part `s R` by rows.
@@ -80,7 +83,12 @@ fn centroid(p: &[V3], w: &[f64]) -> V3 {
 /// Umeyama (1991): the similarity minimising `sum w_i |s R x_i + t - y_i|^2`. With
 /// `with_scale` false the scale is 1 (rigid). Returns `None` when there are fewer than
 /// three points, the weights are not positive, or the source points are all coincident.
-pub fn umeyama(src: &[V3], dst: &[V3], weights: Option<&[f64]>, with_scale: bool) -> Option<Similarity> {
+pub fn umeyama(
+    src: &[V3],
+    dst: &[V3],
+    weights: Option<&[f64]>,
+    with_scale: bool,
+) -> Option<Similarity> {
     let n = src.len();
     if n < 3 || dst.len() != n {
         return None;
@@ -153,7 +161,12 @@ pub fn principal_alignment(src: &[V3], dst: &[V3]) -> Option<Similarity> {
     let (cs, vs, ss) = principal_axes(src)?;
     let (cd, vd, sd) = principal_axes(dst)?;
     let mut best: Option<(f64, Matrix3<f64>)> = None;
-    for signs in [[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]] {
+    for signs in [
+        [1.0, 1.0, 1.0],
+        [1.0, -1.0, -1.0],
+        [-1.0, 1.0, -1.0],
+        [-1.0, -1.0, 1.0],
+    ] {
         let r = vd * Matrix3::from_diagonal(&Vector3::from(signs)) * vs.transpose();
         let r = if r.determinant() < 0.0 {
             vd * Matrix3::from_diagonal(&Vector3::from([signs[0], signs[1], -signs[2]]))
@@ -310,7 +323,12 @@ mod tests {
         }
         let sd = SurfaceDistance::new(&target).unwrap();
         // source: a third of the ellipsoid's vertices (partial, like a face on a head)
-        let pts: Vec<V3> = shape.vertices.iter().copied().filter(|v| v[1] < 0.0).collect();
+        let pts: Vec<V3> = shape
+            .vertices
+            .iter()
+            .copied()
+            .filter(|v| v[1] < 0.0)
+            .collect();
         let init = principal_alignment(&shape.vertices, &target.vertices).unwrap();
         let set = IcpSet {
             points: &pts,

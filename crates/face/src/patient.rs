@@ -1,0 +1,384 @@
+//! A patient's face model from the patient's CT surfaces: the generic atlas registered
+//! onto the skin and the skull by Mesh-Matching ([`maxillo_registration`]).
+//!
+//! The model's `SKIN` nodes are matched to the skin surface and its bone-attached nodes
+//! (`SKULL_FIXED`, with `MAXILLA` and `MANDIBLE` where the model has them) to the skull
+//! surface, by one smooth transform (similarity, then B-spline levels of 40 to 5 mm); every
+//! other node follows it, muscle fibres are mapped by its deformation gradient, and
+//! elements that come out inverted or below half the model's smallest scaled Jacobian are
+//! repaired (surface nodes slide on their surface). Any model of `C3D8*` / `C3D6*`
+//! elements with the node sets `SKIN` and `SKULL_FIXED` can be matched
+//! ([`match_model`]); [`match_atlas`] also carries the atlas's muscles, landmarks and
+//! load step over to the patient.
+//!
+//! Surfaces are triangle meshes in patient LPS mm, normals outward (as
+//! `maxillo_imaging::marching_cubes` makes them); they may cover more than the model
+//! (a whole head).
+
+use std::collections::BTreeMap;
+
+use maxillo_fem::element::Shape;
+use maxillo_fem::material::Orientation;
+use maxillo_fem::model::Model;
+use maxillo_geometry::TriMesh;
+use maxillo_registration::{
+    align, boundary_triangles, mesh_matching, scaled_jacobian, surface, Cell, CellKind,
+    Correspondence, ElasticTransform, Group, MatchError, MatchInput, MatchOptions, MatchReport,
+    Similarity,
+};
+use serde::Serialize;
+
+mod profile;
+
+pub use profile::{head_profile, mesh_profile, Profile};
+
+use crate::anatomy::Head;
+use crate::atlas::Atlas;
+
+/// Name of the outer-surface node set.
+pub const SKIN_SET: &str = "SKIN";
+/// Name of the node set attached to the fixed skull.
+pub const SKULL_SET: &str = "SKULL_FIXED";
+/// Further bone-attached node sets matched to the skull when present.
+pub const BONE_SETS: [&str; 2] = ["MAXILLA", "MANDIBLE"];
+
+/// Options of [`match_model`] and [`match_atlas`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PatientOptions {
+    pub registration: MatchOptions,
+    /// Relative weights of the skin and bone groups (> 0).
+    pub skin_weight: f64,
+    pub bone_weight: f64,
+    /// Elements must end with a scaled Jacobian of at least this fraction of the model's
+    /// smallest one (0 ..= 1; default 0.5), else they are repaired.
+    pub quality_fraction: f64,
+    /// Total weight (>= 0; 0 turns them off) of the mid-sagittal profile landmarks
+    /// (subnasale, lips, stomion, soft pogonion) found on the generic head and on the
+    /// patient's skin and fitted as point correspondences ([`match_atlas`] only).
+    pub landmark_weight: f64,
+}
+
+impl Default for PatientOptions {
+    fn default() -> Self {
+        PatientOptions {
+            registration: MatchOptions::default(),
+            skin_weight: 1.0,
+            bone_weight: 1.0,
+            quality_fraction: 0.5,
+            landmark_weight: 1.0,
+        }
+    }
+}
+
+/// Why a model could not be matched.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PatientError {
+    #[error("the model has no node set {name} (needed: {SKIN_SET} on the skin, {SKULL_SET} on the skull)")]
+    MissingSet { name: &'static str },
+    #[error("element {label} is a {kind}; Mesh-Matching handles C3D8 and C3D6 elements only")]
+    UnsupportedElement { label: u64, kind: String },
+    #[error("option {name} = {value} is invalid: expected {expected}")]
+    BadOption {
+        name: &'static str,
+        value: f64,
+        expected: &'static str,
+    },
+    #[error(transparent)]
+    Registration(#[from] MatchError),
+}
+
+/// A model matched to a patient: moved nodes, mapped fibres, the transform and the report.
+#[derive(Debug, Clone)]
+pub struct MatchedModel {
+    pub model: Model,
+    /// Per element, the mapped unit fibre (where the input had one).
+    pub fibres: Vec<Option<[f64; 3]>>,
+    pub transform: ElasticTransform,
+    pub report: MatchReport,
+    /// Smallest corner scaled Jacobian of the input model.
+    pub model_min_scaled_jacobian: f64,
+    /// The profile landmarks paired between the generic head and the patient.
+    pub correspondences: Vec<Correspondence>,
+}
+
+/// The patient's face model: the atlas with its nodes, fibres, muscle paths and
+/// load step carried over, and how it was obtained.
+#[derive(Debug, Clone)]
+pub struct PatientModel {
+    /// The moved atlas (landmarks are node indices, so they move with it).
+    pub atlas: Atlas,
+    /// The generic head's landmarks (hard and soft, by name) mapped by the transform,
+    /// LPS mm: the predicted positions of the patient's landmarks. (The atlas's landmark
+    /// nodes sit off these by up to the element size.)
+    pub landmarks: BTreeMap<String, [f64; 3]>,
+    pub transform: ElasticTransform,
+    pub report: MatchReport,
+    pub model_min_scaled_jacobian: f64,
+    /// The profile landmarks paired between the generic head and the patient.
+    pub correspondences: Vec<Correspondence>,
+}
+
+fn cells_of(model: &Model) -> Result<Vec<Cell>, PatientError> {
+    model
+        .mesh
+        .elements
+        .iter()
+        .map(|el| {
+            let kind = match el.kind.shape {
+                Shape::Hex8 => CellKind::Hex8,
+                Shape::Wedge6 => CellKind::Wedge6,
+                _ => {
+                    return Err(PatientError::UnsupportedElement {
+                        label: el.label,
+                        kind: el.kind.name(),
+                    })
+                }
+            };
+            Ok(Cell {
+                kind,
+                nodes: el.nodes.clone(),
+            })
+        })
+        .collect()
+}
+
+/// Boundary triangles of `cells` whose three nodes are all in `set`.
+fn set_surface(cells: &[Cell], set: &[usize], nodes: usize) -> Vec<[usize; 3]> {
+    let mut inside = vec![false; nodes];
+    for &a in set {
+        if a < nodes {
+            inside[a] = true;
+        }
+    }
+    boundary_triangles(cells)
+        .into_iter()
+        .filter(|t| t.iter().all(|&a| inside[a]))
+        .collect()
+}
+
+/// Matches any hexahedron/wedge model with node sets `SKIN` and `SKULL_FIXED` to a
+/// patient's skin and skull surfaces (LPS mm). `fibres` holds one optional direction per
+/// element (may be empty). With `generic_head` (the head the model was built on), profile
+/// landmarks are paired as well (see [`PatientOptions::landmark_weight`]).
+///
+/// # Errors
+/// [`PatientError::MissingSet`] without `SKIN` or `SKULL_FIXED`,
+/// [`PatientError::UnsupportedElement`] for other element shapes,
+/// [`PatientError::BadOption`], and [`PatientError::Registration`] for empty or malformed
+/// surfaces or surfaces that do not overlap the model ([`MatchError::NoOverlap`]).
+pub fn match_model(
+    model: &Model,
+    fibres: &[Option<[f64; 3]>],
+    skin: &TriMesh,
+    skull: &TriMesh,
+    options: &PatientOptions,
+    generic_head: Option<&Head>,
+) -> Result<MatchedModel, PatientError> {
+    for (name, value, ok) in [
+        (
+            "skin_weight",
+            options.skin_weight,
+            options.skin_weight > 0.0,
+        ),
+        (
+            "bone_weight",
+            options.bone_weight,
+            options.bone_weight > 0.0,
+        ),
+        (
+            "landmark_weight",
+            options.landmark_weight,
+            options.landmark_weight >= 0.0,
+        ),
+        (
+            "quality_fraction",
+            options.quality_fraction,
+            (0.0..=1.0).contains(&options.quality_fraction),
+        ),
+    ] {
+        if !(ok && value.is_finite()) {
+            return Err(PatientError::BadOption {
+                name,
+                value,
+                expected: "weights > 0, quality_fraction in 0 ..= 1",
+            });
+        }
+    }
+    let skin_nodes = model
+        .node_sets
+        .get(SKIN_SET)
+        .filter(|s| !s.is_empty())
+        .ok_or(PatientError::MissingSet { name: SKIN_SET })?;
+    let mut bone_nodes = model
+        .node_sets
+        .get(SKULL_SET)
+        .filter(|s| !s.is_empty())
+        .ok_or(PatientError::MissingSet { name: SKULL_SET })?
+        .clone();
+    for name in BONE_SETS {
+        if let Some(s) = model.node_sets.get(name) {
+            bone_nodes.extend(s);
+        }
+    }
+    bone_nodes.sort_unstable();
+    bone_nodes.dedup();
+    let cells = cells_of(model)?;
+    let n = model.mesh.num_nodes();
+    let skin_sd = surface("skin", skin)?;
+    let skull_sd = surface("skull", skull)?;
+    let points = &model.mesh.coords;
+    let model_min = cells
+        .iter()
+        .map(|c| {
+            let x: Vec<[f64; 3]> = c.nodes.iter().map(|&a| points[a]).collect();
+            scaled_jacobian(c.kind, &x)
+        })
+        .fold(f64::INFINITY, f64::min);
+    let groups = vec![
+        Group {
+            name: SKIN_SET.to_string(),
+            surface: set_surface(&cells, skin_nodes, n),
+            nodes: skin_nodes.clone(),
+            target: &skin_sd,
+            weight: options.skin_weight,
+        },
+        Group {
+            name: "BONE".to_string(),
+            surface: set_surface(&cells, &bone_nodes, n),
+            nodes: bone_nodes,
+            target: &skull_sd,
+            weight: options.bone_weight,
+        },
+    ];
+    let mut reg = options.registration.clone();
+    reg.repair.floor = (options.quality_fraction * model_min).max(0.0);
+    let mut input = MatchInput {
+        points,
+        cells: &cells,
+        groups,
+        directions: fibres,
+        correspondences: Vec::new(),
+    };
+    if let (Some(head), true) = (generic_head, options.landmark_weight > 0.0) {
+        let (sim, _, _) = align(&input, &reg)?;
+        input.correspondences = profile_pairs(head, skin, &sim, options.landmark_weight);
+        reg.initial = Some(sim);
+    }
+    let out = mesh_matching(&input, &reg)?;
+    let mut moved = model.clone();
+    moved.mesh.coords = out.points;
+    for (section, f) in moved.sections.iter_mut().zip(&out.directions) {
+        if let (Some(f), Some(_)) = (f, section.orientation.as_ref()) {
+            section.orientation = Orientation::from_fibre(*f);
+        }
+    }
+    moved.heading = format!("{} matched to a patient (units mm, N, MPa)", model.heading);
+    Ok(MatchedModel {
+        model: moved,
+        fibres: out.directions,
+        transform: out.transform,
+        report: out.report,
+        model_min_scaled_jacobian: model_min,
+        correspondences: input.correspondences,
+    })
+}
+
+/// Matches the atlas to a patient's skin and skull surfaces (LPS mm) and carries its
+/// muscles (paths and insertions mapped by the transform), fibres, landmarks and its
+/// zygomaticus load step over to the patient.
+///
+/// # Errors
+/// As [`match_model`].
+pub fn match_atlas(
+    atlas: &Atlas,
+    skin: &TriMesh,
+    skull: &TriMesh,
+    options: &PatientOptions,
+) -> Result<PatientModel, PatientError> {
+    let head = Head::new(atlas.params.head).ok();
+    let m = match_model(
+        &atlas.model,
+        &atlas.fibres,
+        skin,
+        skull,
+        options,
+        head.as_ref(),
+    )?;
+    let mut patient = atlas.clone();
+    patient.model = m.model;
+    patient.fibres = m.fibres;
+    for info in &mut patient.muscles {
+        for p in info.insertions.iter_mut() {
+            *p = m.transform.apply(*p);
+        }
+        for path in info.paths.iter_mut() {
+            for p in path.iter_mut() {
+                *p = m.transform.apply(*p);
+            }
+        }
+    }
+    // loads follow the new fibres and element volumes
+    let steps = std::mem::take(&mut patient.model.steps);
+    for step in steps {
+        let rebuilt = if step.name == "ZYGOMATICUS_MAJOR_L_1N" {
+            patient
+                .muscle_step(&step.name, &[("ZYGOMATICUS_MAJOR_L", 1.0)])
+                .ok()
+        } else {
+            None
+        };
+        patient.model.steps.push(rebuilt.unwrap_or(step));
+    }
+    let landmarks = head
+        .map(|h| {
+            h.landmarks()
+                .into_iter()
+                .map(|l| (l.name.to_string(), m.transform.apply(l.position)))
+                .collect()
+        })
+        .unwrap_or_default();
+    Ok(PatientModel {
+        atlas: patient,
+        landmarks,
+        transform: m.transform,
+        report: m.report,
+        model_min_scaled_jacobian: m.model_min_scaled_jacobian,
+        correspondences: m.correspondences,
+    })
+}
+
+/// Profile landmarks of the generic head paired with those of the patient's skin (found
+/// in the atlas frame `sim^-1` maps the patient to); pairs more than 25 mm apart are
+/// dropped as failed detections.
+fn profile_pairs(
+    head: &Head,
+    skin: &TriMesh,
+    sim: &Similarity,
+    weight: f64,
+) -> Vec<Correspondence> {
+    let Some(sto) = head.landmarks().into_iter().find(|l| l.name == "Sto") else {
+        return Vec::new();
+    };
+    let z = sto.position[2];
+    let (z0, z1) = (z - 80.0, z + 60.0);
+    let generic = head_profile(head, z0, z1).landmarks(z);
+    let patient = mesh_profile(skin, sim, z0, z1).landmarks(z);
+    let pairs: Vec<(&'static str, [f64; 3], [f64; 3])> = generic
+        .iter()
+        .filter_map(|&(name, g)| {
+            let (_, p) = patient.iter().find(|(n, _)| *n == name)?;
+            let d = ((g[0] - p[0]).powi(2) + (g[1] - p[1]).powi(2) + (g[2] - p[2]).powi(2)).sqrt();
+            (d <= 25.0).then_some((name, g, *p))
+        })
+        .collect();
+    let w = weight / pairs.len().max(1) as f64;
+    pairs
+        .into_iter()
+        .map(|(name, g, p)| Correspondence {
+            name,
+            source: g,
+            target: sim.apply(p),
+            weight: w,
+        })
+        .collect()
+}
