@@ -22,15 +22,14 @@ use maxillo_fem::material::Orientation;
 use maxillo_fem::model::Model;
 use maxillo_geometry::TriMesh;
 use maxillo_registration::{
-    align, boundary_triangles, mesh_matching, scaled_jacobian, surface, Cell, CellKind,
-    Correspondence, ElasticTransform, Group, MatchError, MatchInput, MatchOptions, MatchReport,
-    Similarity,
+    boundary_triangles, mesh_matching, scaled_jacobian, surface, Cell, CellKind, Correspondence,
+    ElasticTransform, Group, MatchError, MatchInput, MatchOptions, MatchReport, Similarity,
 };
 use serde::Serialize;
 
 mod profile;
 
-pub use profile::{head_profile, mesh_profile, Profile};
+pub use profile::{head_profile, match_profiles, mesh_profile, Profile};
 
 use crate::anatomy::Head;
 use crate::atlas::Atlas;
@@ -56,6 +55,9 @@ pub struct PatientOptions {
     /// (subnasale, lips, stomion, soft pogonion) found on the generic head and on the
     /// patient's skin and fitted as point correspondences ([`match_atlas`] only).
     pub landmark_weight: f64,
+    /// A profile landmark pair is used only when the surface-only match maps the generic
+    /// point within this distance of the patient's, mm (> 0).
+    pub landmark_tolerance: f64,
 }
 
 impl Default for PatientOptions {
@@ -66,6 +68,7 @@ impl Default for PatientOptions {
             bone_weight: 1.0,
             quality_fraction: 0.5,
             landmark_weight: 1.0,
+            landmark_tolerance: 8.0,
         }
     }
 }
@@ -259,12 +262,24 @@ pub fn match_model(
         directions: fibres,
         correspondences: Vec::new(),
     };
+    let mut out = mesh_matching(&input, &reg)?;
     if let (Some(head), true) = (generic_head, options.landmark_weight > 0.0) {
-        let (sim, _, _) = align(&input, &reg)?;
-        input.correspondences = profile_pairs(head, skin, &sim, options.landmark_weight);
-        reg.initial = Some(sim);
+        // pairs the surface-only match disagrees with by more than the tolerance are
+        // taken as failed detections
+        let sim = out.report.initial;
+        input.correspondences = profile_pairs(head, skin, &sim, options.landmark_weight)
+            .into_iter()
+            .filter(|c| {
+                let q = out.transform.apply(c.source);
+                let d = (0..3).map(|a| (q[a] - c.target[a]).powi(2)).sum::<f64>();
+                d.sqrt() <= options.landmark_tolerance
+            })
+            .collect();
+        if !input.correspondences.is_empty() {
+            reg.initial = Some(sim);
+            out = mesh_matching(&input, &reg)?;
+        }
     }
-    let out = mesh_matching(&input, &reg)?;
     let mut moved = model.clone();
     moved.mesh.coords = out.points;
     for (section, f) in moved.sections.iter_mut().zip(&out.directions) {
@@ -347,9 +362,11 @@ pub fn match_atlas(
     })
 }
 
-/// Profile landmarks of the generic head paired with those of the patient's skin (found
-/// in the atlas frame `sim^-1` maps the patient to); pairs more than 25 mm apart are
-/// dropped as failed detections.
+/// The generic head's landmarks paired along the mid-sagittal profile.
+const PROFILE_MARKS: [&str; 4] = ["Ls", "Sto", "Li", "Pg'"];
+
+/// Profile landmarks of the generic head paired with points of the patient's skin profile
+/// (in the atlas frame `sim^-1` maps the patient to) by [`match_profiles`].
 fn profile_pairs(
     head: &Head,
     skin: &TriMesh,
@@ -359,18 +376,29 @@ fn profile_pairs(
     let Some(sto) = head.landmarks().into_iter().find(|l| l.name == "Sto") else {
         return Vec::new();
     };
-    let z = sto.position[2];
-    let (z0, z1) = (z - 80.0, z + 60.0);
-    let generic = head_profile(head, z0, z1).landmarks(z);
-    let patient = mesh_profile(skin, sim, z0, z1).landmarks(z);
-    let pairs: Vec<(&'static str, [f64; 3], [f64; 3])> = generic
-        .iter()
-        .filter_map(|&(name, g)| {
-            let (_, p) = patient.iter().find(|(n, _)| *n == name)?;
-            let d = ((g[0] - p[0]).powi(2) + (g[1] - p[1]).powi(2) + (g[2] - p[2]).powi(2)).sqrt();
-            (d <= 25.0).then_some((name, g, *p))
-        })
+    let marks: Vec<(&'static str, f64)> = head
+        .landmarks()
+        .into_iter()
+        .filter(|l| PROFILE_MARKS.contains(&l.name))
+        .map(|l| (l.name, l.position[2]))
         .collect();
+    let z = sto.position[2];
+    let (z0, z1) = (z - 90.0, z + 60.0);
+    // the global stretch over subnasale to soft pogonion
+    let (lo, hi) = head
+        .landmarks()
+        .into_iter()
+        .filter(|l| l.name == "Sn" || l.name == "Pg'")
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), m| {
+            (l.min(m.position[2]), h.max(m.position[2]))
+        });
+    let generic = head_profile(head, z0, z1);
+    let patient = mesh_profile(skin, sim, z0, z1);
+    let reach: Vec<(&'static str, f64, f64)> = marks
+        .iter()
+        .map(|&(n, mz)| (n, mz, if n == "Pg'" { 10.0 } else { 6.0 }))
+        .collect();
+    let pairs = match_profiles(&generic, &patient, &reach, (lo - 5.0, hi + 5.0), z);
     let w = weight / pairs.len().max(1) as f64;
     pairs
         .into_iter()

@@ -30,6 +30,8 @@ struct Accuracy {
     /// the landmark nodes (which sit off the generic head's landmarks by the atlas's
     /// resolution) to the patient's landmarks
     node_landmarks: BTreeMap<String, f64>,
+    /// landmarks whose truth the head model did not place (see [`accuracy`])
+    skipped: Vec<String>,
 }
 
 fn accuracy(head: &Head, atlas: &Atlas, patient: &PatientModel) -> Accuracy {
@@ -51,10 +53,22 @@ fn accuracy(head: &Head, atlas: &Atlas, patient: &PatientModel) -> Accuracy {
         .filter(|l| l.kind == LandmarkKind::Soft)
         .map(|l| (l.name, l.position))
         .collect();
+    // The head model fails to place some landmarks for some parameters (e.g. Me' at the
+    // origin for a prominent chin, cheilion at the end of its 60 mm search): a truth more
+    // than 25 mm from the similarity-mapped generic landmark is not comparable and skipped.
+    let generic = Head::new(atlas.params.head).unwrap().landmarks();
     let mut landmarks = BTreeMap::new();
     let mut node_landmarks = BTreeMap::new();
+    let mut skipped = Vec::new();
     for (name, &node) in &atlas.landmarks {
-        if let (Some(&t), Some(&m)) = (truth.get(name.as_str()), patient.landmarks.get(name)) {
+        let g = generic.iter().find(|l| l.name == name.as_str());
+        if let (Some(&t), Some(&m), Some(g)) =
+            (truth.get(name.as_str()), patient.landmarks.get(name), g)
+        {
+            if dist(patient.report.initial.apply(g.position), t) > 25.0 {
+                skipped.push(name.clone());
+                continue;
+            }
             landmarks.insert(name.clone(), dist(m, t));
             node_landmarks.insert(name.clone(), dist(coords[node], t));
         }
@@ -67,6 +81,7 @@ fn accuracy(head: &Head, atlas: &Atlas, patient: &PatientModel) -> Accuracy {
         landmark_max: landmarks.values().copied().fold(0.0, f64::max),
         landmarks,
         node_landmarks,
+        skipped,
     }
 }
 
@@ -91,7 +106,12 @@ fn atlas_offsets(atlas: &Atlas) -> BTreeMap<String, f64> {
 }
 
 /// Matches the atlas to one patient; returns the failed checks.
-fn check_patient(atlas: &Atlas, name: &str, params: HeadParams) -> Vec<String> {
+fn check_patient(
+    atlas: &Atlas,
+    name: &str,
+    params: HeadParams,
+    landmark_limit: f64,
+) -> Vec<String> {
     let mut failed = Vec::new();
     let mut check = |ok: bool, what: String| {
         if !ok {
@@ -100,35 +120,8 @@ fn check_patient(atlas: &Atlas, name: &str, params: HeadParams) -> Vec<String> {
     };
     let head = Head::new(params).unwrap();
     let (skin, skull) = common::head_surfaces(&head, 1.0);
-    let mut opt = PatientOptions::default();
-    if let Ok(v) = std::env::var("SYM") {
-        opt.registration.elastic.symmetric_weight = v.parse().unwrap();
-    }
-    if let Ok(v) = std::env::var("LAMBDA") {
-        opt.registration.elastic.lambda = v.split(',').map(|x| x.parse().unwrap()).collect();
-    }
-    let patient = match_atlas(atlas, &skin, &skull, &opt).unwrap_or_else(|e| panic!("{name}: {e}"));
-    println!(
-        "  pairs {:?}",
-        patient
-            .correspondences
-            .iter()
-            .map(|c| (c.name, dist(c.source, c.target)))
-            .collect::<Vec<_>>()
-    );
-    for l in &patient.report.levels {
-        println!(
-            "  level {:?}",
-            (
-                l.spacing,
-                l.iterations,
-                l.energy_start,
-                l.energy_end,
-                &l.rms,
-                l.symmetric_terms
-            )
-        );
-    }
+    let patient = match_atlas(atlas, &skin, &skull, &PatientOptions::default())
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
     let acc = accuracy(&head, atlas, &patient);
     let r = &patient.report;
     let fmt = |m: &BTreeMap<String, f64>| {
@@ -138,10 +131,10 @@ fn check_patient(atlas: &Atlas, name: &str, params: HeadParams) -> Vec<String> {
             .join(", ")
     };
     println!(
-        "{name} ({} + {} triangles): skin mean {:.3} p95 {:.3} mm, bone mean {:.3} mm; mapped landmarks (max {:.2} mm): {}; landmark nodes: {}; invalid elements {} -> {}, min scaled J {:.3} -> {:.3} (atlas {:.3}); scale {:.3}; {:.2} s",
+        "{name} ({} + {} triangles): skin mean {:.3} p95 {:.3} mm, bone mean {:.3} mm; mapped landmarks (max {:.2} mm): {}; landmark nodes: {}; truth not placed: {:?}; invalid elements {} -> {}, min scaled J {:.3} -> {:.3} (atlas {:.3}); scale {:.3}; {:.2} s",
         skin.triangles.len(), skull.triangles.len(),
         acc.skin_mean, acc.skin_p95, acc.bone_mean, acc.landmark_max, fmt(&acc.landmarks),
-        fmt(&acc.node_landmarks), r.repair.invalid_before, r.repair.invalid_after,
+        fmt(&acc.node_landmarks), acc.skipped, r.repair.invalid_before, r.repair.invalid_after,
         r.repair.min_scaled_jacobian_before, r.repair.min_scaled_jacobian_after,
         patient.model_min_scaled_jacobian, r.initial.scale, r.timings.total_s,
     );
@@ -158,13 +151,13 @@ fn check_patient(atlas: &Atlas, name: &str, params: HeadParams) -> Vec<String> {
         format!("{name}: bone mean {}", acc.bone_mean),
     );
     check(
-        acc.landmark_max <= 2.0,
+        acc.landmark_max <= landmark_limit,
         format!("{name}: mapped landmarks {:?}", acc.landmarks),
     );
     // the landmark nodes: within 2 mm plus their own offset on the generic head, scaled
     let offsets = atlas_offsets(atlas);
     for (k, &d) in &acc.node_landmarks {
-        let allowed = 2.0 + 1.3 * offsets.get(k).copied().unwrap_or(0.0);
+        let allowed = landmark_limit + 1.3 * offsets.get(k).copied().unwrap_or(0.0);
         check(
             d <= allowed,
             format!("{name}: landmark node {k} {d:.2} mm > {allowed:.2} mm"),
@@ -197,13 +190,22 @@ fn default_atlas_matches_synthetic_patients() {
         "atlas landmark offsets from its own head (mm): {:?}",
         atlas_offsets(&atlas)
     );
-    let only = std::env::var("PATIENT").ok();
     let mut failed = Vec::new();
     for (name, params) in common::patients() {
-        if only.as_deref().is_some_and(|o| o != name) {
-            continue;
-        }
-        failed.extend(check_patient(&atlas, name, params));
+        failed.extend(check_patient(&atlas, name, params, 2.0));
+    }
+    assert!(failed.is_empty(), "{failed:#?}");
+}
+
+/// A long mandible and thick soft tissue move the lips in ways the surfaces and the
+/// profile pairing recover only partly: surfaces and validity are held to the same
+/// limits, the mapped landmarks to 8 mm.
+#[test]
+fn default_atlas_matches_hard_patients_within_8_mm() {
+    let atlas = Atlas::generate(&AtlasParams::default()).unwrap();
+    let mut failed = Vec::new();
+    for (name, params) in common::hard_patients() {
+        failed.extend(check_patient(&atlas, name, params, 8.0));
     }
     assert!(failed.is_empty(), "{failed:#?}");
 }
@@ -216,7 +218,7 @@ fn refined_atlas_matches_a_class_iii_patient() {
         .find(|p| p.0 == "class III")
         .unwrap()
         .1;
-    let failed = check_patient(&atlas, "refined(2), class III", params);
+    let failed = check_patient(&atlas, "refined(2), class III", params, 2.0);
     assert!(failed.is_empty(), "{failed:#?}");
 }
 

@@ -43,7 +43,8 @@ pub struct MatchOptions {
     pub min_overlap: f64,
     /// Accepted range of the initial similarity's scale.
     pub scale_range: (f64, f64),
-    /// Start from this similarity instead of searching one.
+    /// Start from this similarity instead of searching one (used as is when
+    /// `icp.max_iterations` is 0).
     pub initial: Option<Similarity>,
 }
 
@@ -235,6 +236,11 @@ pub fn align(input: &MatchInput, opt: &MatchOptions) -> Result<(Similarity, f64,
         }
     }
     let mut best: Option<(Similarity, f64)> = None;
+    if let (Some(s), 0) = (opt.initial, opt.icp.max_iterations) {
+        // taken as given
+        best = Some((s, f64::NAN));
+        starts.clear();
+    }
     for s in starts {
         if let Some((t, rms)) = icp(&sets, s, &opt.icp) {
             let ok = t.scale >= opt.scale_range.0 && t.scale <= opt.scale_range.1;

@@ -1,14 +1,10 @@
 //! Soft-tissue landmarks of the mid-sagittal skin profile, found the same way on the
 //! generic head (from its signed distance) and on a patient's skin surface (from the
 //! triangle mesh, in the atlas frame after the initial similarity), so that they can be
-//! paired: subnasale, labrale superius, stomion, labrale inferius and soft pogonion.
+//! paired by matching the shapes of the two profiles ([`match_profiles`]).
 //!
 //! The profile is the most anterior (smallest y; the face looks toward -y) skin point of
-//! the plane x = 0 at each height z, in bins of [`DZ`] mm. On it: stomion is the deepest
-//! (largest y) point near the generic stomion's height (inside the mouth slit), the lips
-//! the most anterior points within 15 mm above and below it, subnasale the deepest point
-//! between the upper lip and the nose tip, soft pogonion the most anterior point 10 to
-//! 40 mm below the lower lip.
+//! the plane x = 0 at each height z, in bins of [`DZ`] mm.
 
 use maxillo_geometry::TriMesh;
 use maxillo_registration::Similarity;
@@ -35,48 +31,87 @@ impl Profile {
         (i >= 0.0 && (i as usize) < self.y.len()).then_some(i as usize)
     }
 
-    /// The bin in heights `[lo, hi]` with the largest (`deepest`) or smallest y.
-    fn extreme(&self, lo: f64, hi: f64, deepest: bool) -> Option<P3> {
-        let (a, b) = (
-            self.bin(lo.max(self.z0))?,
-            self.bin(hi.min(self.z(self.y.len() - 1)))?,
-        );
-        let mut best: Option<(f64, usize)> = None;
-        for i in a..=b {
-            let Some(y) = self.y[i] else { continue };
-            let key = if deepest { y } else { -y };
-            if best.is_none_or(|bb| key > bb.0) {
-                best = Some((key, i));
-            }
-        }
-        best.and_then(|(_, i)| self.y[i].map(|y| [0.0, y, self.z(i)]))
+    /// `y` at height `z` (nearest bin), if the profile has it.
+    fn at(&self, z: f64) -> Option<f64> {
+        self.bin(z).and_then(|i| self.y[i])
     }
+}
 
-    /// Sn, Ls, Sto, Li, Pg' on this profile, given the generic stomion height `z_sto`.
-    pub fn landmarks(&self, z_sto: f64) -> Vec<(&'static str, P3)> {
-        let mut out = Vec::new();
-        let Some(sto) = self.extreme(z_sto - 12.0, z_sto + 12.0, true) else {
-            return out;
-        };
-        out.push(("Sto", sto));
-        let ls = self.extreme(sto[2] + 1.0, sto[2] + 15.0, false);
-        let li = self.extreme(sto[2] - 15.0, sto[2] - 1.0, false);
-        if let Some(ls) = ls {
-            out.push(("Ls", ls));
-            if let Some(prn) = self.extreme(ls[2] + 5.0, ls[2] + 45.0, false) {
-                if let Some(sn) = self.extreme(ls[2] + 1.0, prn[2] - 1.0, true) {
-                    out.push(("Sn", sn));
+/// Mean squared misfit of `patient(a (z - zc) + zc + b) - generic(z) - m` over the generic
+/// heights `zs`, with the best y offset `m`; `None` with too few samples.
+fn misfit(
+    generic: &Profile,
+    patient: &Profile,
+    zs: &[f64],
+    zc: f64,
+    a: f64,
+    b: f64,
+) -> Option<f64> {
+    let mut d = Vec::with_capacity(zs.len());
+    for &z in zs {
+        if let (Some(g), Some(p)) = (generic.at(z), patient.at(a * (z - zc) + zc + b)) {
+            d.push(p - g);
+        }
+    }
+    if d.len() < zs.len() / 2 + 1 {
+        return None;
+    }
+    let m = d.iter().sum::<f64>() / d.len() as f64;
+    Some(d.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / d.len() as f64)
+}
+
+fn heights(lo: f64, hi: f64, step: f64) -> Vec<f64> {
+    let n = ((hi - lo) / step).floor().max(0.0) as usize;
+    (0..=n).map(|i| lo + step * i as f64).collect()
+}
+
+/// Pairs points of the generic profile with the patient's by 1D shape matching: first a
+/// global stretch and shift of heights over `[lo, hi]` (about `zc`), then for each mark
+/// (name, generic height, reach) a local shift of up to `reach` mm matching the profile
+/// within 6 mm of it. Returns (name, generic point, patient point), both on the plane x = 0.
+pub fn match_profiles(
+    generic: &Profile,
+    patient: &Profile,
+    marks: &[(&'static str, f64, f64)],
+    (lo, hi): (f64, f64),
+    zc: f64,
+) -> Vec<(&'static str, P3, P3)> {
+    let zs = heights(lo, hi, 0.5);
+    let mut best: Option<(f64, f64, f64)> = None;
+    for ia in 0..=70 {
+        let a = 0.85 + 0.005 * ia as f64;
+        for ib in 0..=160 {
+            let b = -20.0 + 0.25 * ib as f64;
+            if let Some(c) = misfit(generic, patient, &zs, zc, a, b) {
+                if best.is_none_or(|x| c < x.0) {
+                    best = Some((c, a, b));
                 }
             }
         }
-        if let Some(li) = li {
-            out.push(("Li", li));
-            if let Some(pg) = self.extreme(li[2] - 40.0, li[2] - 10.0, false) {
-                out.push(("Pg'", pg));
+    }
+    let Some((_, a, b)) = best else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for &(name, z, reach) in marks {
+        let window = heights(z - 6.0, z + 6.0, 0.25);
+        let mut local: Option<(f64, f64)> = None;
+        let steps = (reach / 0.25).round() as usize;
+        for k in 0..=2 * steps {
+            let db = -reach + 0.25 * k as f64;
+            if let Some(c) = misfit(generic, patient, &window, zc, a, b + db) {
+                if local.is_none_or(|x| c < x.0) {
+                    local = Some((c, db));
+                }
             }
         }
-        out
+        let Some((_, db)) = local else { continue };
+        let zp = a * (z - zc) + zc + b + db;
+        if let (Some(g), Some(p)) = (generic.at(z), patient.at(zp)) {
+            out.push((name, [0.0, g, z], [0.0, p, zp]));
+        }
     }
+    out
 }
 
 /// The generic head's profile over heights `[z0, z1]`, by casting rays toward +y.

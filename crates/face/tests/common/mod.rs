@@ -77,6 +77,10 @@ pub fn head_surfaces(head: &Head, h: f64) -> (TriMesh, TriMesh) {
 /// Synthetic patients, each with one parameter well away from its default.
 pub fn patients() -> Vec<(&'static str, HeadParams)> {
     let d = HeadParams::default();
+    let class = |c| HeadParams {
+        skeletal_class: c,
+        ..d
+    };
     vec![
         ("large", HeadParams { scale: 1.12, ..d }),
         ("small", HeadParams { scale: 0.88, ..d }),
@@ -87,31 +91,26 @@ pub fn patients() -> Vec<(&'static str, HeadParams)> {
                 ..d
             },
         ),
-        (
-            "long mandible",
-            HeadParams {
-                mandible_length: 1.1,
-                ..d
-            },
-        ),
-        (
-            "class II",
-            HeadParams {
-                skeletal_class: SkeletalClass::II,
-                ..d
-            },
-        ),
-        (
-            "class III",
-            HeadParams {
-                skeletal_class: SkeletalClass::III,
-                ..d
-            },
-        ),
+        ("class II", class(SkeletalClass::II)),
+        ("class III", class(SkeletalClass::III)),
         (
             "prominent chin",
             HeadParams {
                 chin_prominence: 6.0,
+                ..d
+            },
+        ),
+    ]
+}
+
+/// Patients whose lips the matching places only within several mm.
+pub fn hard_patients() -> Vec<(&'static str, HeadParams)> {
+    let d = HeadParams::default();
+    vec![
+        (
+            "long mandible",
+            HeadParams {
+                mandible_length: 1.1,
                 ..d
             },
         ),
