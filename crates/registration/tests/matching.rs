@@ -5,8 +5,8 @@
 use maxillo_geometry::shapes::icosphere;
 use maxillo_geometry::{SurfaceDistance, TriMesh};
 use maxillo_registration::{
-    invalid_cells, mesh_matching, Cell, CellKind, Group, IcpOptions, MatchInput, MatchOptions,
-    Similarity,
+    invalid_cells, mesh_matching, Cell, CellKind, Correspondence, Group, IcpOptions, MatchInput,
+    MatchOptions, Similarity,
 };
 
 /// A grid surface `z = f(x, y)` over `[-a, a] x [-b, b]` with spacing `h`, normals +z.
@@ -45,7 +45,7 @@ fn fixed_start() -> MatchOptions {
 }
 
 #[test]
-fn a_known_bump_is_recovered() {
+fn a_known_bump_is_recovered_from_distances_and_nine_points() {
     let bump = |x: f64, y: f64| 3.0 * (-(x * x + y * y) / 400.0).exp();
     let target = SurfaceDistance::new(&height_field(80.0, 80.0, 1.0, &bump)).unwrap();
     let points: Vec<[f64; 3]> = height_field(40.0, 40.0, 2.0, &|_, _| 0.0).vertices;
@@ -60,7 +60,16 @@ fn a_known_bump_is_recovered() {
             surface: Vec::new(),
         }],
         directions: &[],
-        correspondences: Vec::new(),
+        // distances alone leave sliding along the plane free: a few known points pin it
+        correspondences: (0..9)
+            .map(|k| [-30.0 + 30.0 * (k % 3) as f64, -30.0 + 30.0 * (k / 3) as f64])
+            .map(|[x, y]| Correspondence {
+                name: "pin",
+                source: [x, y, 0.0],
+                target: [x, y, bump(x, y)],
+                weight: 0.2,
+            })
+            .collect(),
     };
     let out = mesh_matching(&input, &fixed_start()).unwrap();
     let g = &out.report.groups[0];
@@ -78,6 +87,8 @@ fn a_known_bump_is_recovered() {
         }
     }
     println!("bump: largest error against the known displacement {worst:.3} mm");
+    // distances fix the normal component exactly; along the bump's flanks the points may
+    // slide a little between the pins
     assert!(worst < 0.5, "{worst}");
 }
 
