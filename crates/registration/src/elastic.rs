@@ -299,12 +299,12 @@ fn solve(terms: &[Term], reg: &Stencils, lam: f64, mu: f64, b: &[V3], iters: usi
     let b2 = dotv(b, b);
     let mut hp = vec![[0.0; 3]; n];
     for _ in 0..iters {
-        if !(rz > 0.0) || dotv(&r, &r) <= 1e-20 * b2 {
+        if rz.is_nan() || rz <= 0.0 || dotv(&r, &r) <= 1e-20 * b2 {
             break;
         }
         hessian_product(terms, reg, lam, mu, &p, &mut hp);
         let php = dotv(&p, &hp);
-        if !(php > 0.0) {
+        if php.is_nan() || php <= 0.0 {
             break;
         }
         let alpha = rz / php;
@@ -435,6 +435,25 @@ pub(crate) fn sample_target(
     out
 }
 
+/// +1 when the source triangles (over `pos`) face the way the target does at their closest
+/// points, -1 when they face the other way (a surface of cells on a bone faces into it).
+pub(crate) fn orientation(target: &SurfaceDistance, pos: &[V3], tris: &[[u32; 3]]) -> f64 {
+    let s: f64 = tris
+        .par_iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| pos[i as usize]);
+            let n = maxillo_geometry::vec3::cross(sub(b, a), sub(c, a));
+            let m = scale(add(a, add(b, c)), 1.0 / 3.0);
+            dot(n, target.closest(m).normal)
+        })
+        .sum();
+    if s < 0.0 {
+        -1.0
+    } else {
+        1.0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -501,24 +520,5 @@ mod tests {
             }
         }
         assert!(checked > 30);
-    }
-}
-
-/// +1 when the source triangles (over `pos`) face the way the target does at their closest
-/// points, -1 when they face the other way (a surface of cells on a bone faces into it).
-pub(crate) fn orientation(target: &SurfaceDistance, pos: &[V3], tris: &[[u32; 3]]) -> f64 {
-    let s: f64 = tris
-        .par_iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| pos[i as usize]);
-            let n = maxillo_geometry::vec3::cross(sub(b, a), sub(c, a));
-            let m = scale(add(a, add(b, c)), 1.0 / 3.0);
-            dot(n, target.closest(m).normal)
-        })
-        .sum();
-    if s < 0.0 {
-        -1.0
-    } else {
-        1.0
     }
 }

@@ -161,7 +161,7 @@ impl Mesh<'_> {
                     / (2.0 * h);
             }
             let gn = maxillo_geometry::vec3::norm(g);
-            if !(gn > 0.0) {
+            if gn.is_nan() || gn <= 0.0 {
                 break;
             }
             let mut step = 0.25 * self.edge_scale(node);

@@ -96,7 +96,11 @@ pub fn umeyama(
     let ones = vec![1.0; n];
     let w = weights.unwrap_or(&ones);
     let total: f64 = w.iter().sum();
-    if w.len() != n || !(total > 0.0) || w.iter().any(|&v| v < 0.0 || !v.is_finite()) {
+    if w.len() != n
+        || total.is_nan()
+        || total <= 0.0
+        || w.iter().any(|&v| v < 0.0 || !v.is_finite())
+    {
         return None;
     }
     let (cs, cd) = (centroid(src, w), centroid(dst, w));
@@ -108,7 +112,7 @@ pub fn umeyama(
         cov += w[i] / total * b * a.transpose();
         var += w[i] / total * a.norm_squared();
     }
-    if !(var > 1e-300) {
+    if var.is_nan() || var <= 1e-300 {
         return None;
     }
     let svd = cov.svd(true, true);

@@ -22,10 +22,6 @@ pub struct Profile {
 }
 
 impl Profile {
-    fn z(&self, i: usize) -> f64 {
-        self.z0 + DZ * i as f64
-    }
-
     fn bin(&self, z: f64) -> Option<usize> {
         let i = ((z - self.z0) / DZ).round();
         (i >= 0.0 && (i as usize) < self.y.len()).then_some(i as usize)
