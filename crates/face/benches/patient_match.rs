@@ -44,14 +44,12 @@ fn main() {
         }
     };
     let total = t.elapsed().as_secs_f64();
+    let pt = p.timings;
     let tm = p.report.timings;
     println!(
-        "match_atlas {total:.3} s: set-up (query structures) {:.3} s, alignment {:.3} s, elastic {:.3} s, apply {:.3} s, repair {:.3} s",
-        total - tm.total_s,
-        tm.alignment_s,
-        tm.elastic_s,
-        tm.apply_s,
-        tm.repair_s
+        "match_atlas {total:.3} s: surface query structures {:.3} s, surface-only registration {:.3} s, profile pairing {:.3} s ({} pairs), final registration {:.3} s (alignment {:.3} s, elastic {:.3} s, apply {:.3} s, repair {:.3} s)",
+        pt.surfaces_s, pt.surface_only_s, pt.profile_s, p.correspondences.len(), pt.final_s,
+        tm.alignment_s, tm.elastic_s, tm.apply_s, tm.repair_s
     );
     for l in &p.report.levels {
         println!(

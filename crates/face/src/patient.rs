@@ -73,6 +73,21 @@ impl Default for PatientOptions {
     }
 }
 
+/// Wall-clock seconds of the stages of [`match_model`] (the final registration's own
+/// stages are in [`MatchReport::timings`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct PatientTimings {
+    /// Building the query structures of the two surfaces.
+    pub surfaces_s: f64,
+    /// The surface-only registration the landmark pairs are checked against.
+    pub surface_only_s: f64,
+    /// Profiles and their pairing.
+    pub profile_s: f64,
+    /// The final registration (with the pairs).
+    pub final_s: f64,
+    pub total_s: f64,
+}
+
 /// Why a model could not be matched.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PatientError {
@@ -102,6 +117,7 @@ pub struct MatchedModel {
     pub model_min_scaled_jacobian: f64,
     /// The profile landmarks paired between the generic head and the patient.
     pub correspondences: Vec<Correspondence>,
+    pub timings: PatientTimings,
 }
 
 /// The patient's face model: the atlas with its nodes, fibres, muscle paths and
@@ -119,6 +135,7 @@ pub struct PatientModel {
     pub model_min_scaled_jacobian: f64,
     /// The profile landmarks paired between the generic head and the patient.
     pub correspondences: Vec<Correspondence>,
+    pub timings: PatientTimings,
 }
 
 fn cells_of(model: &Model) -> Result<Vec<Cell>, PatientError> {
@@ -227,6 +244,8 @@ pub fn match_model(
     bone_nodes.dedup();
     let cells = cells_of(model)?;
     let n = model.mesh.num_nodes();
+    let t0 = std::time::Instant::now();
+    let mut timings = PatientTimings::default();
     let skin_sd = surface("skin", skin)?;
     let skull_sd = surface("skull", skull)?;
     let points = &model.mesh.coords;
@@ -262,11 +281,14 @@ pub fn match_model(
         directions: fibres,
         correspondences: Vec::new(),
     };
+    timings.surfaces_s = t0.elapsed().as_secs_f64();
     let mut out = mesh_matching(&input, &reg)?;
+    timings.surface_only_s = out.report.timings.total_s;
     if let (Some(head), true) = (generic_head, options.landmark_weight > 0.0) {
         // pairs the surface-only match disagrees with by more than the tolerance are
         // taken as failed detections
         let sim = out.report.initial;
+        let t = std::time::Instant::now();
         input.correspondences = profile_pairs(head, skin, &sim, options.landmark_weight)
             .into_iter()
             .filter(|c| {
@@ -277,7 +299,9 @@ pub fn match_model(
             .collect();
         if !input.correspondences.is_empty() {
             reg.initial = Some(sim);
+            timings.profile_s = t.elapsed().as_secs_f64();
             out = mesh_matching(&input, &reg)?;
+            timings.final_s = out.report.timings.total_s;
         }
     }
     let mut moved = model.clone();
@@ -288,6 +312,7 @@ pub fn match_model(
         }
     }
     moved.heading = format!("{} matched to a patient (units mm, N, MPa)", model.heading);
+    timings.total_s = t0.elapsed().as_secs_f64();
     Ok(MatchedModel {
         model: moved,
         fibres: out.directions,
@@ -295,6 +320,7 @@ pub fn match_model(
         report: out.report,
         model_min_scaled_jacobian: model_min,
         correspondences: input.correspondences,
+        timings,
     })
 }
 
@@ -359,6 +385,7 @@ pub fn match_atlas(
         report: m.report,
         model_min_scaled_jacobian: m.model_min_scaled_jacobian,
         correspondences: m.correspondences,
+        timings: m.timings,
     })
 }
 
