@@ -11,6 +11,14 @@
 //! ([`match_model`]); [`match_atlas`] also carries the atlas's muscles, landmarks and
 //! load step over to the patient.
 //!
+//! Distances alone leave the model free to slide along the skin, and a patient's lips
+//! can sit higher or lower on a flat profile than the atlas's: given the generic head,
+//! points of the mid-sagittal skin profile at the labrale superius, stomion, labrale
+//! inferius and soft pogonion are paired with the patient's profile by 1D shape matching
+//! ([`match_profiles`]) and fitted as correspondences. A pair is kept only when a first,
+//! surface-only match agrees with it within [`PatientOptions::landmark_tolerance`]
+//! (default 8 mm), so a failed pairing cannot pull the model away.
+//!
 //! Surfaces are triangle meshes in patient LPS mm, normals outward (as
 //! `maxillo_imaging::marching_cubes` makes them); they may cover more than the model
 //! (a whole head).
@@ -86,6 +94,57 @@ pub struct PatientTimings {
     /// The final registration (with the pairs).
     pub final_s: f64,
     pub total_s: f64,
+}
+
+impl PatientOptions {
+    /// Checks the weights, the tolerance and the quality fraction.
+    ///
+    /// # Errors
+    /// [`PatientError::BadOption`] naming the first one out of range.
+    pub fn validate(&self) -> Result<(), PatientError> {
+        let checks = [
+            (
+                "skin_weight",
+                self.skin_weight,
+                self.skin_weight > 0.0,
+                "> 0",
+            ),
+            (
+                "bone_weight",
+                self.bone_weight,
+                self.bone_weight > 0.0,
+                "> 0",
+            ),
+            (
+                "landmark_weight",
+                self.landmark_weight,
+                self.landmark_weight >= 0.0,
+                ">= 0",
+            ),
+            (
+                "landmark_tolerance",
+                self.landmark_tolerance,
+                self.landmark_tolerance > 0.0,
+                "> 0 mm",
+            ),
+            (
+                "quality_fraction",
+                self.quality_fraction,
+                (0.0..=1.0).contains(&self.quality_fraction),
+                "0 ..= 1",
+            ),
+        ];
+        for (name, value, ok, expected) in checks {
+            if !(ok && value.is_finite()) {
+                return Err(PatientError::BadOption {
+                    name,
+                    value,
+                    expected,
+                });
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Why a model could not be matched.
@@ -194,36 +253,7 @@ pub fn match_model(
     options: &PatientOptions,
     generic_head: Option<&Head>,
 ) -> Result<MatchedModel, PatientError> {
-    for (name, value, ok) in [
-        (
-            "skin_weight",
-            options.skin_weight,
-            options.skin_weight > 0.0,
-        ),
-        (
-            "bone_weight",
-            options.bone_weight,
-            options.bone_weight > 0.0,
-        ),
-        (
-            "landmark_weight",
-            options.landmark_weight,
-            options.landmark_weight >= 0.0,
-        ),
-        (
-            "quality_fraction",
-            options.quality_fraction,
-            (0.0..=1.0).contains(&options.quality_fraction),
-        ),
-    ] {
-        if !(ok && value.is_finite()) {
-            return Err(PatientError::BadOption {
-                name,
-                value,
-                expected: "weights > 0, quality_fraction in 0 ..= 1",
-            });
-        }
-    }
+    options.validate()?;
     let skin_nodes = model
         .node_sets
         .get(SKIN_SET)

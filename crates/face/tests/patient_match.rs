@@ -241,6 +241,21 @@ fn bad_input_is_a_typed_error() {
         matches!(err, PatientError::Registration(MatchError::Surface { .. })),
         "{err}"
     );
+    let bad = PatientOptions {
+        skin_weight: -1.0,
+        ..PatientOptions::default()
+    };
+    let err = match_atlas(&atlas, &ball, &ball, &bad).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            PatientError::BadOption {
+                name: "skin_weight",
+                ..
+            }
+        ),
+        "{err}"
+    );
     for set in ["SKIN", "SKULL_FIXED"] {
         let mut model = atlas.model.clone();
         model.node_sets.remove(set);

@@ -16,14 +16,18 @@
 //!    ([`matching::MatchOptions::initial`]).
 //! 2. **Elastic registration** ([`matching::elastic`]): `T(x) = y + sum_l D_l(y)`,
 //!    `y = S(x)`, with `D_l` cubic B-spline free-form deformations on lattices of spacing
-//!    40, 20, 10, 5 mm fitted one after the other ([`ffd`]). Each level minimises
-//!    `sum_g w_g / N_g sum_{i in g} d_g(T(x_i))^2 + symmetric term + lambda_l R(c_l)` by
-//!    Gauss-Newton with a backtracking line search ([`elastic`]); `d_g` is the exact
-//!    distance to group `g`'s target surface (closest point on a bounding-volume
-//!    hierarchy, [`maxillo_geometry::SurfaceDistance`]), whose gradient is the unit
-//!    vector from the closest point; `R` is the first-difference (membrane) energy of the
-//!    control displacements. The normal equations are solved matrix-free by
-//!    Jacobi-preconditioned conjugate gradients.
+//!    40, 20, 10, 5 mm fitted one after the other ([`ffd`]). Each level minimises the sum
+//!    `sum_g w_g / N_g sum_{i in g} d_g(T(x_i))^2`, plus `sum_p w_p |T(s_p) - t_p|^2`,
+//!    plus `lambda_l R(c_l)`, by Gauss-Newton with a backtracking line search ([`elastic`]);
+//!    `d_g` is the exact distance to group `g`'s target surface (closest point on a
+//!    bounding-volume hierarchy, [`maxillo_geometry::SurfaceDistance`]), whose gradient is
+//!    the unit vector from the closest point; the optional point correspondences
+//!    `(s_p, t_p)` ([`Correspondence`], e.g. landmarks found on the target) pin what
+//!    distances leave free (sliding along the surface); `R` is the thin-plate bending
+//!    energy of the control displacements (second differences, [`regulariser`]; a
+//!    membrane energy is available), which leaves affine maps free so a face that is
+//!    longer or wider than the model costs nothing. The normal equations are solved
+//!    matrix-free by Jacobi-preconditioned conjugate gradients.
 //! 3. **All nodes** follow `T`; cell directions (muscle fibres) are mapped by the analytic
 //!    deformation gradient `F = (I + sum_l grad D_l) s R` at the cell centroid and
 //!    renormalised.
@@ -40,11 +44,15 @@
 //! - Several node groups, each with its own target surface and weight (skin nodes to the
 //!   skin, bone-attached nodes to the skull), are fitted by one smooth transform, so the
 //!   inner layers between them follow consistently.
-//! - A symmetric term: target-surface samples near the deformed source surface are pulled
-//!   to it (their closest point on the deformed source surface, interior points only, so
-//!   the source's open border does not grab the rest of the head). This stops the
-//!   source from sliding along the target where source-to-target distances alone are flat
-//!   and makes the fitted surface follow the target's features (chin, lips, nose).
+//! - Point correspondences are fitted with the surfaces by the same transform, so
+//!   features the surfaces alone do not fix (the lips' height on a flat profile) can be
+//!   pinned.
+//! - A symmetric term (target samples near the deformed source surface pulled onto it,
+//!   interior points only, normals compatible, reciprocal closest points) is implemented
+//!   ([`ElasticOptions::symmetric_weight`]) but off by default: with a source surface of
+//!   ~10 mm facets the chordal gap between the facets and a curved target biases it, and
+//!   target regions next to the source's border (under the chin) drag the source; on the
+//!   synthetic patients it made landmark errors worse (up to 14 mm) and took 10x longer.
 //! - The initial similarity is estimated with scale and trimmed, robust to the target
 //!   covering more than the source (a whole head against a face model).
 //! - Element validity is checked at the integration points as well as the corners and
