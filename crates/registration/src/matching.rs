@@ -191,6 +191,49 @@ fn check_input(input: &MatchInput) -> Result<(), MatchError> {
     Ok(())
 }
 
+/// Largest control lattice a level may allocate (control points).
+pub const MAX_CONTROL_POINTS: f64 = 2.0e7;
+
+fn check_lattices(
+    input: &MatchInput,
+    sim: &Similarity,
+    opt: &ElasticOptions,
+) -> Result<(), MatchError> {
+    if let Some(&l) = opt.lambda.iter().find(|l| !(l.is_finite() && **l >= 0.0)) {
+        return Err(MatchError::BadOption {
+            name: "lambda",
+            value: l,
+            expected: "finite values >= 0",
+        });
+    }
+    let (lo, hi) =
+        input
+            .points
+            .iter()
+            .fold(([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]), |(l, h), p| {
+                let y = sim.apply(*p);
+                (min(l, y), max(h, y))
+            });
+    for &h in &opt.spacings {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(MatchError::BadOption {
+                name: "spacing",
+                value: h,
+                expected: "a finite control spacing > 0 mm",
+            });
+        }
+        let n: f64 = (0..3).map(|a| (hi[a] - lo[a]) / h + 4.0).product();
+        if n > MAX_CONTROL_POINTS {
+            return Err(MatchError::BadOption {
+                name: "spacing",
+                value: h,
+                expected: "a spacing giving at most 2e7 control points over the model",
+            });
+        }
+    }
+    Ok(())
+}
+
 /// The initial similarity: trimmed ICP with scale from the identity, from the centroid
 /// translation and from the principal axes; the best (lowest trimmed RMS) is kept.
 ///
@@ -416,6 +459,7 @@ pub fn mesh_matching(input: &MatchInput, opt: &MatchOptions) -> Result<MeshMatch
     let mut timings = Timings::default();
     let (sim, initial_rms, overlap) = align(input, opt)?;
     timings.alignment_s = t0.elapsed().as_secs_f64();
+    check_lattices(input, &sim, &opt.elastic)?;
     let t1 = Instant::now();
     let mut transform = ElasticTransform {
         similarity: sim,

@@ -213,3 +213,64 @@ fn a_sphere_is_matched_to_an_ellipsoid() {
     );
     assert!(g.mean < 0.05 && g.p95 < 0.15, "{g:?}");
 }
+
+#[test]
+fn bad_input_is_a_typed_error() {
+    use maxillo_registration::{ElasticOptions, MatchError};
+    let target = SurfaceDistance::new(&icosphere([0.0; 3], 30.0, 3)).unwrap();
+    let points = icosphere([0.0; 3], 29.0, 1).vertices;
+    let group = |nodes: Vec<usize>| Group {
+        name: "S".into(),
+        nodes,
+        target: &target,
+        weight: 1.0,
+        surface: Vec::new(),
+    };
+    let input = |nodes: Vec<usize>| MatchInput {
+        points: &points,
+        cells: &[],
+        groups: vec![group(nodes)],
+        directions: &[],
+        correspondences: Vec::new(),
+    };
+    let all: Vec<usize> = (0..points.len()).collect();
+    let opt = MatchOptions {
+        elastic: ElasticOptions {
+            spacings: vec![10.0, 0.0],
+            ..ElasticOptions::default()
+        },
+        ..MatchOptions::default()
+    };
+    assert!(matches!(
+        mesh_matching(&input(all.clone()), &opt),
+        Err(MatchError::BadOption {
+            name: "spacing",
+            ..
+        })
+    ));
+    assert!(matches!(
+        mesh_matching(&input(vec![0, 1, points.len()]), &MatchOptions::default()),
+        Err(MatchError::NodeOutOfRange { .. })
+    ));
+    assert!(matches!(
+        mesh_matching(&input(Vec::new()), &MatchOptions::default()),
+        Err(MatchError::EmptyGroup { .. })
+    ));
+    // a target 500 mm away: nothing overlaps after the alignment
+    let far = SurfaceDistance::new(&icosphere([500.0, 0.0, 0.0], 5.0, 2)).unwrap();
+    let far_input = MatchInput {
+        points: &points,
+        cells: &[],
+        groups: vec![Group {
+            name: "S".into(),
+            nodes: all,
+            target: &far,
+            weight: 1.0,
+            surface: Vec::new(),
+        }],
+        directions: &[],
+        correspondences: Vec::new(),
+    };
+    let err = mesh_matching(&far_input, &MatchOptions::default()).unwrap_err();
+    assert!(matches!(err, MatchError::NoOverlap { .. }), "{err}");
+}
