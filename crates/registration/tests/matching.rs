@@ -212,6 +212,9 @@ fn a_sphere_is_matched_to_an_ellipsoid() {
         out.report.initial.scale, out.report.initial_rms, g.mean, g.p95, g.max
     );
     assert!(g.mean < 0.05 && g.p95 < 0.15, "{g:?}");
+    // same input, same thread count: bitwise the same nodes
+    let again = mesh_matching(&input, &MatchOptions::default()).unwrap();
+    assert_eq!(again.points, out.points);
 }
 
 #[test]
