@@ -64,6 +64,8 @@ pub enum Command {
     Atlas(AtlasArgs),
     /// Contract facial muscles on the atlas and solve (the paper's Figure 4).
     Muscle(MuscleArgs),
+    /// A patient's face model: the atlas matched to the skin and skull of a CT (Figure 5).
+    Match(crate::patient::MatchArgs),
 }
 
 /// Atlas resolution flags.
@@ -159,6 +161,17 @@ pub fn run(cmd: &Command) -> Result<()> {
             );
             Ok(())
         }
+        Command::Match(a) => {
+            let s = crate::patient::run(a)?;
+            println!(
+                "face match: skin nodes to the CT skin mean {:.3} mm (p95 {:.3}), bone nodes to the skull mean {:.3} mm; {} invalid elements after repair",
+                s["skin_distance_mm"]["mean"].as_f64().unwrap_or(f64::NAN),
+                s["skin_distance_mm"]["p95"].as_f64().unwrap_or(f64::NAN),
+                s["skull_distance_mm"]["mean"].as_f64().unwrap_or(f64::NAN),
+                s["elements_invalid_after_repair"]
+            );
+            Ok(())
+        }
         Command::Muscle(a) => {
             let s = muscle(a)?;
             println!(
@@ -173,7 +186,7 @@ pub fn run(cmd: &Command) -> Result<()> {
     }
 }
 
-fn hybrid_to_full() -> WriteOptions {
+pub(crate) fn hybrid_to_full() -> WriteOptions {
     let mut o = WriteOptions::default();
     for shape in [Shape::Hex8, Shape::Wedge6] {
         let h = ElementType {

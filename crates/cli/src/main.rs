@@ -10,6 +10,7 @@ mod demo;
 mod example;
 mod face;
 mod output;
+mod patient;
 mod plot;
 mod progress;
 mod render;
@@ -63,6 +64,7 @@ fn out_folder(cmd: &mut Command) -> Option<&mut PathBuf> {
         Command::Ct(ct::Command::Demo { out }) => Some(out),
         Command::Face(face::Command::Atlas(a)) => Some(&mut a.out),
         Command::Face(face::Command::Muscle(a)) => Some(&mut a.out),
+        Command::Face(face::Command::Match(a)) => Some(&mut a.out),
         Command::Airway(airway::Command::Simulate(a)) => Some(&mut a.out),
         Command::Airway(airway::Command::Sweep(a)) => Some(&mut a.out),
         Command::Airway(airway::Command::Pcrit(a)) => Some(&mut a.out),

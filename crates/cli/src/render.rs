@@ -84,6 +84,7 @@ pub fn render_with_edges(
     let normals = vertex_normals(vertices, triangles);
     let colour = |v: usize| -> [f64; 3] {
         match vertex_scalars {
+            Some(sc) if sc.len() == vertices.len() && sc[v].is_nan() => [0.85, 0.85, 0.82],
             Some(sc) if sc.len() == vertices.len() => {
                 let (mn, mx) = sc
                     .iter()
