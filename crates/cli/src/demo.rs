@@ -6,9 +6,11 @@
 //!    through `maxillo solve` exactly as a user's deck would be.
 //! 3. CT to surfaces (`DIR/ct/`): a synthetic head CT, its skin and skull surfaces by
 //!    marching cubes, and renders of both.
-//! 4. The face atlas (`DIR/face/`): the generic face model and the zygomaticus major pulling
+//! 4. The patient model (`DIR/patient/`): the atlas matched to the phantom's CT by
+//!    Mesh-Matching (the paper's Figure 5).
+//! 5. The face atlas (`DIR/face/`): the generic face model and the zygomaticus major pulling
 //!    with 1 N (the paper's Figures 3-4).
-//! 5. The airway (`DIR/airway/`): the velum coupled to the airflow over a breath, for
+//! 6. The airway (`DIR/airway/`): the velum coupled to the airflow over a breath, for
 //!    pmax = 200, 400, 800 Pa and E = 5, 10, 20 kPa (the paper's Figures 11-12).
 //!
 //! Every part writes its own summary.json; `DIR/summary.json` collects the headline numbers.
@@ -163,6 +165,19 @@ pub fn run(args: &Args) -> Result<()> {
     })?;
     eprintln!("maxillo demo: synthetic head CT -> skin and skull surfaces");
     let ct = crate::ct::demo(&args.out)?;
+    eprintln!("maxillo demo: patient model: the atlas matched to the phantom's CT (Mesh-Matching)");
+    let patient = crate::patient::run(&crate::patient::MatchArgs {
+        out: args.out.join("patient"),
+        ct: Some(args.out.join("ct").join("head.nii.gz")),
+        series: None,
+        skin_threshold: -300.0,
+        bone_threshold: 300.0,
+        skin: None,
+        skull: None,
+        atlas: None,
+        landmarks: None,
+        calculix: false,
+    })?;
     eprintln!("maxillo demo: face atlas and the zygomaticus major at 1 N");
     let face = crate::face::demo(&args.out)?;
     eprintln!("maxillo demo: airway sweep (pmax and velum stiffness)");
@@ -181,6 +196,12 @@ pub fn run(args: &Args) -> Result<()> {
                 "solve_time_s": slab["time_s"]["total"],
             },
             "ct": ct,
+            "patient": {
+                "dir": "patient",
+                "skin_distance_mm": patient["skin_distance_mm"],
+                "skull_distance_mm": patient["skull_distance_mm"],
+                "elements_invalid_after_repair": patient["elements_invalid_after_repair"],
+            },
             "face": face,
             "airway": airway,
         },

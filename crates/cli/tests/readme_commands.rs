@@ -4,17 +4,19 @@
 use std::path::Path;
 use std::process::Command;
 
-/// The `maxillo ...` lines inside the README's code blocks, comments removed.
+/// The `maxillo ...` lines inside the README's code blocks, comments removed (blocks marked
+/// ```text are synopses with optional parts in brackets, not command lines).
 fn quoted_command_lines(readme: &str) -> Vec<String> {
     let mut lines = Vec::new();
-    let mut in_code = false;
+    let (mut in_code, mut synopsis) = (false, false);
     for line in readme.lines() {
-        if line.trim_start().starts_with("```") {
+        if let Some(fence) = line.trim_start().strip_prefix("```") {
             in_code = !in_code;
+            synopsis = in_code && fence.trim() == "text";
             continue;
         }
         let line = line.trim();
-        if in_code && line.starts_with("maxillo ") {
+        if in_code && !synopsis && line.starts_with("maxillo ") {
             let command = line.split(" #").next().unwrap_or(line).trim();
             lines.push(command.to_string());
         }

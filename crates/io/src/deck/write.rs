@@ -312,11 +312,21 @@ fn write_sections(out: &mut String, model: &Model) {
         groups[g].3.push(e);
     }
     let plane = model.mesh.dim() == 2;
+    // Generated set names must not meet the model's own sets (a deck written by maxillo and
+    // read back has SECTION_k sets already): a second *ELSET of the same name would add to it.
+    let mut prefix = String::from("SECTION");
+    while model
+        .element_sets
+        .keys()
+        .any(|n| n.starts_with(&format!("{prefix}_")))
+    {
+        prefix.push('X');
+    }
     for (k, (material, axes, thickness, elements)) in groups.iter().enumerate() {
-        let _ = writeln!(out, "*ELSET, ELSET=SECTION_{}", k + 1);
+        let _ = writeln!(out, "*ELSET, ELSET={prefix}_{}", k + 1);
         labels_block(out, elements.iter().map(|&e| model.mesh.elements[e].label));
         let mut line = format!(
-            "*SOLID SECTION, ELSET=SECTION_{}, MATERIAL={}",
+            "*SOLID SECTION, ELSET={prefix}_{}, MATERIAL={}",
             k + 1,
             model.materials[*material].name
         );
