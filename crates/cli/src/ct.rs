@@ -261,13 +261,19 @@ pub fn phantom(a: &PhantomArgs) -> Result<Value> {
     let vol = times.time("rasterise", &progress, || {
         phantom::rasterise(&head, dims, affine, opt)
     });
+    // The exact surfaces only when asked for: at fine resolutions they take gigabytes.
     let truth_bounds = head.bounds();
-    let skin_truth = times.time("skin_truth", &progress, || {
-        phantom::truth_surface(&|p| head.skin_sdf(p), truth_bounds, truth_h)
-    });
-    let skull_truth = times.time("skull_truth", &progress, || {
-        phantom::truth_surface(&|p| head.bone_sdf(p), truth_bounds, truth_h)
-    });
+    let truth = if a.truth {
+        let skin = times.time("skin_truth", &progress, || {
+            phantom::truth_surface(&|p| head.skin_sdf(p), truth_bounds, truth_h)
+        });
+        let skull = times.time("skull_truth", &progress, || {
+            phantom::truth_surface(&|p| head.bone_sdf(p), truth_bounds, truth_h)
+        });
+        Some((skin, skull))
+    } else {
+        None
+    };
     let truth_dir = match (&a.out, &a.dicom) {
         (Some(out), _) => out
             .parent()
@@ -318,13 +324,13 @@ pub fn phantom(a: &PhantomArgs) -> Result<Value> {
         "truth_voxel_mm": truth_h,
         "landmarks": landmarks,
         "soft_tissue_depths": depths,
-        "truth": {
-            "skin_triangles": skin_truth.triangles.len(),
-            "skull_triangles": skull_truth.triangles.len(),
-            "skin_area_mm2": skin_truth.area(),
-            "skin_volume_mm3": skin_truth.volume(),
-            "skull_volume_mm3": skull_truth.volume(),
-        },
+        "truth": truth.as_ref().map(|(skin, skull)| json!({
+            "skin_triangles": skin.triangles.len(),
+            "skull_triangles": skull.triangles.len(),
+            "skin_area_mm2": skin.area(),
+            "skin_volume_mm3": skin.volume(),
+            "skull_volume_mm3": skull.volume(),
+        })),
     });
     // The DICOM folder is staged as a whole; the NIfTI file, the truth and landmarks.json go
     // into the NIfTI file's folder together (or into the DICOM folder when there is no NIfTI).
@@ -362,11 +368,8 @@ pub fn phantom(a: &PhantomArgs) -> Result<Value> {
             dicom::write_series(stage.path(), &vol, &info)?;
             written.push(dir.display().to_string());
         }
-        if a.truth {
-            for (name, mesh) in [
-                ("skin_truth.stl", &skin_truth),
-                ("skull_truth.stl", &skull_truth),
-            ] {
+        if let Some((skin, skull)) = &truth {
+            for (name, mesh) in [("skin_truth.stl", skin), ("skull_truth.stl", skull)] {
                 write_surface(&place(name), mesh, SurfaceFormat::Stl)?;
                 written.push(truth_dir.join(name).display().to_string());
             }
