@@ -32,6 +32,7 @@ fn run(label: &str, setup: &Setup) {
 }
 
 fn main() {
+    println!("host: {}", maxillo_geometry::host::describe());
     let fig11 = Setup::default();
     run("figure 11, 0.25 s, tsit45", &fig11);
     run(

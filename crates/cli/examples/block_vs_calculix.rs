@@ -83,6 +83,7 @@ fn measure(dir: &Path, program: &str, args: &[&str]) -> (f64, Option<f64>, bool)
 }
 
 fn main() {
+    println!("host: {}", maxillo_geometry::host::describe());
     let sizes: Vec<usize> = std::env::args()
         .skip(1)
         .filter_map(|a| a.parse().ok())

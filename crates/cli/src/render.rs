@@ -236,7 +236,7 @@ fn draw_caption(img: &mut RgbImage, caption: &Caption, per_mm: f64, bar_w: u32, 
     use plotters::prelude::*;
     crate::plot::init_fonts();
     let (w, h) = img.dimensions();
-    let root = BitMapBackend::with_buffer(&mut **img, (w, h)).into_drawing_area();
+    let root = BitMapBackend::with_buffer(img, (w, h)).into_drawing_area();
     let font = |px: u32| ("sans-serif", px).into_font().color(&BLACK);
     let _ = root.draw(&Text::new(caption.title.clone(), (12, 14), font(22)));
     let bottom = 60 + inner.1 as i32;

@@ -10,6 +10,7 @@ use maxillo_face::atlas::{Atlas, AtlasParams};
 use maxillo_fem::solve::linear::{solve_static, Options};
 
 fn main() {
+    println!("host: {}", maxillo_geometry::host::describe());
     let factors: Vec<usize> = std::env::args()
         .skip(1)
         .filter_map(|a| a.parse().ok())

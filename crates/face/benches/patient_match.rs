@@ -14,6 +14,7 @@ use maxillo_face::atlas::{Atlas, AtlasParams};
 use maxillo_face::patient::{match_atlas, PatientOptions};
 
 fn main() {
+    println!("host: {}", maxillo_geometry::host::describe());
     let atlas = Atlas::generate(&AtlasParams::default()).expect("default atlas");
     let params = HeadParams {
         skeletal_class: SkeletalClass::III,

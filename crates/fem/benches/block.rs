@@ -26,6 +26,7 @@ fn peak_rss_mb() -> f64 {
 }
 
 fn main() {
+    println!("host: {}", maxillo_geometry::host::describe());
     let sizes: Vec<usize> = std::env::args()
         .skip(1)
         .filter_map(|a| a.parse().ok())

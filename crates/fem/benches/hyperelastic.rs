@@ -34,6 +34,7 @@ fn load_average() -> String {
 }
 
 fn main() {
+    println!("host: {}", maxillo_geometry::host::describe());
     let args: Vec<String> = std::env::args().skip(1).collect();
     let n: usize = args.iter().find_map(|a| a.parse().ok()).unwrap_or(25);
     let kind = args

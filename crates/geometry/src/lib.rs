@@ -7,6 +7,7 @@
 
 pub mod closest;
 pub mod distance;
+pub mod host;
 pub mod mesh;
 pub mod shapes;
 pub mod vec3;

@@ -61,6 +61,7 @@ fn peak_memory_mb() -> f64 {
 }
 
 fn main() {
+    println!("host: {}", maxillo_geometry::host::describe());
     let arg = std::env::args().skip(1).find(|a| !a.starts_with("--"));
     let path = match arg {
         Some(p) => std::path::PathBuf::from(p),
