@@ -187,13 +187,7 @@ impl Staged {
 
     /// Turns an error that names the staging folder into one that names the final folder.
     pub fn rename_error(&self, e: anyhow::Error) -> anyhow::Error {
-        let msg = paragraph(&e);
-        let work = self.work.display().to_string();
-        if msg.contains(&work) {
-            anyhow::anyhow!("{}", msg.replace(&work, &self.target.display().to_string()))
-        } else {
-            e
-        }
+        unstage_error(e, &self.work, &self.target)
     }
 
     /// Puts the finished folder in place of `target` (an earlier maxillo output there is
@@ -294,13 +288,7 @@ impl FileSet {
 
     /// Turns an error that names the staging folder into one that names the final folder.
     pub fn rename_error(&self, e: anyhow::Error) -> anyhow::Error {
-        let msg = paragraph(&e);
-        let work = self.work.display().to_string();
-        if msg.contains(&work) {
-            anyhow::anyhow!("{}", msg.replace(&work, &self.dir.display().to_string()))
-        } else {
-            e
-        }
+        unstage_error(e, &self.work, &self.dir)
     }
 
     /// Moves every file of the set into place, in the order they were named (a folder that
@@ -334,6 +322,18 @@ impl Drop for FileSet {
         if let Ok(mut a) = ACTIVE.lock() {
             a.retain(|d| d != &self.work);
         }
+    }
+}
+
+/// An error naming the staging folder `work`, reworded to name `target` (no temporary name is
+/// ever shown).
+fn unstage_error(e: anyhow::Error, work: &Path, target: &Path) -> anyhow::Error {
+    let msg = paragraph(&e);
+    let work = work.display().to_string();
+    if msg.contains(&work) {
+        anyhow::anyhow!("{}", msg.replace(&work, &target.display().to_string()))
+    } else {
+        e
     }
 }
 

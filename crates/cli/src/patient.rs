@@ -391,9 +391,9 @@ fn min_scaled_jacobian(model: &Model) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// Elements with a non-positive Jacobian at a corner or an integration point.
-fn invalid_elements(model: &Model) -> usize {
-    let cells: Vec<maxillo_registration::Cell> = model
+/// The hexahedra and wedges of a model as registration cells.
+fn cells_of(model: &Model) -> Vec<maxillo_registration::Cell> {
+    model
         .mesh
         .elements
         .iter()
@@ -403,7 +403,12 @@ fn invalid_elements(model: &Model) -> usize {
                 nodes: el.nodes.clone(),
             })
         })
-        .collect();
+        .collect()
+}
+
+/// Elements with a non-positive Jacobian at a corner or an integration point.
+fn invalid_elements(model: &Model) -> usize {
+    let cells = cells_of(model);
     maxillo_registration::invalid_cells(&model.mesh.coords, &cells, 0.0)
         .0
         .len()
@@ -505,17 +510,7 @@ fn pictures(a: &MatchArgs, model: &Model, ct_skin: &TriMesh, distances: &[f64]) 
         .copied()
         .collect();
     // The model's boundary faces made only of SKIN nodes, as triangles.
-    let cells: Vec<maxillo_registration::Cell> = model
-        .mesh
-        .elements
-        .iter()
-        .filter_map(|el| {
-            cell_kind(el.kind.shape).map(|kind| maxillo_registration::Cell {
-                kind,
-                nodes: el.nodes.clone(),
-            })
-        })
-        .collect();
+    let cells = cells_of(model);
     let tris: Vec<[usize; 3]> = maxillo_registration::boundary_triangles(&cells)
         .into_iter()
         .filter(|t| t.iter().all(|n| skin_nodes.contains(n)))
