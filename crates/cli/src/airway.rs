@@ -17,12 +17,13 @@ use maxillo_airway::clinical::QuasiStatic;
 use maxillo_airway::simulate::{simulate, Setup, Simulation};
 use maxillo_airway::{Command as Breath, CoupledVelum, Geometry, Velum, PA_PER_CMH2O};
 use maxillo_fem::time::Method;
-use maxillo_io::vtu::{write_pvd, write_vtu, Values};
+use maxillo_io::vtu::{write_pvd, Values};
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
 use crate::output;
 use crate::plot::{self, Curve, MeshPanel};
+use crate::results::write_vtu;
 
 #[derive(Subcommand, Debug)]
 pub enum Command {

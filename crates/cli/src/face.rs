@@ -44,7 +44,7 @@ use maxillo_fem::model::Procedure;
 use maxillo_fem::solve::linear::{solve_static, Options, StaticSolution};
 use maxillo_fem::solve::newton::{self, NonlinearSolution, StepStart, System};
 use maxillo_io::deck::write::WriteOptions;
-use maxillo_io::vtu::{self, Values};
+use maxillo_io::vtu::Values;
 use serde::Deserialize;
 use serde_json::json;
 
@@ -286,7 +286,7 @@ fn write_atlas_vtu(path: &Path, atlas: &Atlas) -> Result<()> {
         .iter()
         .map(|(n, v)| (n.as_str(), Values::Integers(v)))
         .collect();
-    vtu::write_vtu(path, &model.mesh, &point_data, &cell_data)?;
+    crate::results::write_vtu(path, &model.mesh, &point_data, &cell_data)?;
     Ok(())
 }
 

@@ -29,8 +29,18 @@ use clap::{Parser, Subcommand};
 #[derive(Parser, Debug)]
 #[command(name = "maxillo", version, about, long_about = None)]
 struct Cli {
+    /// How VTU files store their arrays: compressed (binary, zlib; what ParaView writes) or
+    /// ascii (text).
+    #[arg(long, global = true, value_enum, default_value_t = VtuFormat::Compressed)]
+    vtu: VtuFormat,
     #[command(subcommand)]
     command: Command,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum VtuFormat {
+    Compressed,
+    Ascii,
 }
 
 #[derive(Subcommand, Debug)]
@@ -111,6 +121,10 @@ fn run(mut command: Command) -> anyhow::Result<()> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    results::set_vtu_encoding(match cli.vtu {
+        VtuFormat::Compressed => maxillo_io::vtu::Encoding::Compressed,
+        VtuFormat::Ascii => maxillo_io::vtu::Encoding::Ascii,
+    });
     output::install_interrupt_handler();
     let result = run(cli.command);
     match result {

@@ -21,7 +21,7 @@ use maxillo_fem::element::Shape;
 use maxillo_fem::model::Model;
 use maxillo_geometry::TriMesh;
 use maxillo_io::deck::write::WriteOptions;
-use maxillo_io::vtu::{self, Values};
+use maxillo_io::vtu::Values;
 use maxillo_registration::{scaled_jacobian, CellKind};
 use serde_json::{json, Value};
 
@@ -458,7 +458,7 @@ fn write_vtu(path: &std::path::Path, model: &Model, distances: &[f64]) -> Result
         .collect();
     cell_data.push(("scaled_jacobian", Values::Scalars(&sj)));
     let point_data = [("distance_to_target_mm", Values::Scalars(distances))];
-    vtu::write_vtu(path, &model.mesh, &point_data, &cell_data)?;
+    crate::results::write_vtu(path, &model.mesh, &point_data, &cell_data)?;
     Ok(())
 }
 

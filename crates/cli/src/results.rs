@@ -63,8 +63,29 @@ pub fn write_static_vtu(path: &Path, model: &Model, sol: &StaticSolution) -> Res
         .iter()
         .map(|(n, v)| (n.as_str(), Values::Integers(v)))
         .collect();
-    vtu::write_vtu(path, &model.mesh, &point_data, &cell_data)?;
+    write_vtu(path, &model.mesh, &point_data, &cell_data)?;
     Ok(())
+}
+
+static VTU_ENCODING: std::sync::OnceLock<vtu::Encoding> = std::sync::OnceLock::new();
+
+/// Sets how every VTU of this run stores its arrays (the `--vtu` flag; once, at start).
+pub fn set_vtu_encoding(e: vtu::Encoding) {
+    let _ = VTU_ENCODING.set(e);
+}
+
+/// Writes a VTU in the run's encoding (compressed unless `--vtu ascii`).
+pub fn write_vtu(
+    path: &Path,
+    mesh: &maxillo_fem::mesh::Mesh,
+    point_data: &[(&str, Values)],
+    cell_data: &[(&str, Values)],
+) -> std::result::Result<(), vtu::VtuError> {
+    let e = VTU_ENCODING
+        .get()
+        .copied()
+        .unwrap_or(vtu::Encoding::Compressed);
+    vtu::write_vtu_with(path, mesh, point_data, cell_data, e)
 }
 
 /// Integer cell fields: material index, and one 0/1 array per element set (the VTU writer

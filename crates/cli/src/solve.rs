@@ -533,7 +533,7 @@ pub(crate) fn write_nonlinear_vtu(
         .collect();
     cell_data.push(("green_lagrange_strain", Values::SymTensors(&strain)));
     cell_data.push(("cauchy_stress", Values::SymTensors(&stress)));
-    vtu::write_vtu(path, &model.mesh, &point_data, &cell_data)?;
+    crate::results::write_vtu(path, &model.mesh, &point_data, &cell_data)?;
     Ok(())
 }
 

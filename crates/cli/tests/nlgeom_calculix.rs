@@ -30,9 +30,12 @@ fn run_maxillo(deck: &str, dir: &Path) -> serde_json::Value {
     let path = dir.join("ours.inp");
     std::fs::write(&path, deck).unwrap();
     let out = dir.join("out");
+    // ASCII VTU: the increments' displacements are read back as text below.
     let res = Command::new(env!("CARGO_BIN_EXE_maxillo"))
         .arg("solve")
         .arg(&path)
+        .arg("--vtu")
+        .arg("ascii")
         .arg("--out")
         .arg(&out)
         .output()

@@ -1,4 +1,5 @@
-//! VTK XML unstructured grids (`.vtu`, ASCII) and `.pvd` time-series indexes, for ParaView.
+//! VTK XML unstructured grids (`.vtu`: ASCII, or binary compressed with zlib as ParaView
+//! writes them) and `.pvd` time-series indexes, for ParaView.
 //!
 //! Every maxillo element maps to the VTK cell of the same shape. Abaqus and VTK number the
 //! nodes of these cells the same way (corners first with the same orientation, then the
@@ -14,6 +15,17 @@ use maxillo_fem::mesh::Mesh;
 use thiserror::Error;
 
 use crate::atomic;
+
+/// How the arrays of a `.vtu` are stored.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Encoding {
+    /// Text, one value per number: readable and large.
+    #[default]
+    Ascii,
+    /// Little-endian binary, zlib-compressed, base64 inline (`vtkZLibDataCompressor`,
+    /// `header_type="UInt64"`, one block per array): what ParaView and meshio read fastest.
+    Compressed,
+}
 
 /// Values attached to the points or cells of a grid, one entry per point or cell.
 #[derive(Clone, Copy, Debug)]
@@ -94,6 +106,20 @@ pub fn write_vtu(
     point_data: &[(&str, Values)],
     cell_data: &[(&str, Values)],
 ) -> Result<(), VtuError> {
+    write_vtu_with(path, mesh, point_data, cell_data, Encoding::Ascii)
+}
+
+/// As [`write_vtu`], with the arrays stored as `encoding` says.
+///
+/// # Errors
+/// As [`write_vtu`].
+pub fn write_vtu_with(
+    path: &Path,
+    mesh: &Mesh,
+    point_data: &[(&str, Values)],
+    cell_data: &[(&str, Values)],
+    encoding: Encoding,
+) -> Result<(), VtuError> {
     let (np, nc) = (mesh.num_nodes(), mesh.elements.len());
     let own = [("point", "node_label"), ("cell", "element_label")];
     for (arrays, expected, per) in [(point_data, np, "point"), (cell_data, nc, "cell")] {
@@ -117,11 +143,12 @@ pub fn write_vtu(
             }
         }
     }
-    atomic::write_with(path, |w| write_grid(w, mesh, point_data, cell_data)).map_err(|source| {
-        VtuError::Io {
-            path: path.to_path_buf(),
-            source,
-        }
+    atomic::write_with(path, |w| {
+        write_grid(w, mesh, point_data, cell_data, encoding)
+    })
+    .map_err(|source| VtuError::Io {
+        path: path.to_path_buf(),
+        source,
     })
 }
 
@@ -130,12 +157,17 @@ fn write_grid(
     mesh: &Mesh,
     point_data: &[(&str, Values)],
     cell_data: &[(&str, Values)],
+    encoding: Encoding,
 ) -> io::Result<()> {
     let flat = mesh.dim() == 2;
     writeln!(w, r#"<?xml version="1.0"?>"#)?;
+    let compressor = match encoding {
+        Encoding::Ascii => "",
+        Encoding::Compressed => r#" compressor="vtkZLibDataCompressor""#,
+    };
     writeln!(
         w,
-        r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64">"#
+        r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64"{compressor}>"#
     )?;
     writeln!(w, "<UnstructuredGrid>")?;
     writeln!(
@@ -150,49 +182,57 @@ fn write_grid(
         .iter()
         .map(|&[x, y, z]| [x, y, if flat { 0.0 } else { z }])
         .collect();
-    write_array(w, "Points", Values::Vectors(&points))?;
+    write_array(w, "Points", Values::Vectors(&points), encoding)?;
     writeln!(w, "</Points>")?;
     writeln!(w, "<Cells>")?;
-    writeln!(
-        w,
-        r#"<DataArray type="Int64" Name="connectivity" format="ascii">"#
-    )?;
-    for e in &mesh.elements {
-        let ids: Vec<String> = vtk_node_order(e.kind.shape)
-            .iter()
-            .map(|&i| e.nodes[i].to_string())
-            .collect();
-        writeln!(w, "{}", ids.join(" "))?;
-    }
-    writeln!(w, "</DataArray>")?;
-    writeln!(
-        w,
-        r#"<DataArray type="Int64" Name="offsets" format="ascii">"#
-    )?;
-    let mut offset = 0;
-    for e in &mesh.elements {
-        offset += e.nodes.len();
-        writeln!(w, "{offset}")?;
-    }
-    writeln!(w, "</DataArray>")?;
-    writeln!(w, r#"<DataArray type="UInt8" Name="types" format="ascii">"#)?;
-    for e in &mesh.elements {
-        writeln!(w, "{}", vtk_cell_type(e.kind.shape))?;
-    }
-    writeln!(w, "</DataArray>")?;
+    let connectivity: Vec<i64> = mesh
+        .elements
+        .iter()
+        .flat_map(|e| {
+            vtk_node_order(e.kind.shape)
+                .into_iter()
+                .map(|i| e.nodes[i] as i64)
+        })
+        .collect();
+    let offsets: Vec<i64> = mesh
+        .elements
+        .iter()
+        .scan(0i64, |o, e| {
+            *o += e.nodes.len() as i64;
+            Some(*o)
+        })
+        .collect();
+    write_array(w, "connectivity", Values::Integers(&connectivity), encoding)?;
+    write_array(w, "offsets", Values::Integers(&offsets), encoding)?;
+    let types: Vec<u8> = mesh
+        .elements
+        .iter()
+        .map(|e| vtk_cell_type(e.kind.shape))
+        .collect();
+    write_bytes_array(w, "types", "UInt8", 1, &types, encoding, |w| {
+        for t in &types {
+            writeln!(w, "{t}")?;
+        }
+        Ok(())
+    })?;
     writeln!(w, "</Cells>")?;
     let node_labels: Vec<i64> = mesh.node_labels.iter().map(|&l| l as i64).collect();
     let element_labels: Vec<i64> = mesh.elements.iter().map(|e| e.label as i64).collect();
     writeln!(w, "<PointData>")?;
-    write_array(w, "node_label", Values::Integers(&node_labels))?;
+    write_array(w, "node_label", Values::Integers(&node_labels), encoding)?;
     for (name, v) in point_data {
-        write_array(w, name, *v)?;
+        write_array(w, name, *v, encoding)?;
     }
     writeln!(w, "</PointData>")?;
     writeln!(w, "<CellData>")?;
-    write_array(w, "element_label", Values::Integers(&element_labels))?;
+    write_array(
+        w,
+        "element_label",
+        Values::Integers(&element_labels),
+        encoding,
+    )?;
     for (name, v) in cell_data {
-        write_array(w, name, *v)?;
+        write_array(w, name, *v, encoding)?;
     }
     writeln!(w, "</CellData>")?;
     writeln!(w, "</Piece>")?;
@@ -200,44 +240,99 @@ fn write_grid(
     writeln!(w, "</VTKFile>")
 }
 
-fn write_array(w: &mut dyn Write, name: &str, values: Values) -> io::Result<()> {
+/// One data array: as text written by `ascii`, or as `bytes` compressed.
+fn write_bytes_array(
+    w: &mut dyn Write,
+    name: &str,
+    ty: &str,
+    components: usize,
+    bytes: &[u8],
+    encoding: Encoding,
+    ascii: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+) -> io::Result<()> {
+    let format = match encoding {
+        Encoding::Ascii => "ascii",
+        Encoding::Compressed => "binary",
+    };
+    writeln!(
+        w,
+        r#"<DataArray type="{ty}" Name="{}" NumberOfComponents="{components}" format="{format}">"#,
+        escape(name)
+    )?;
+    match encoding {
+        Encoding::Ascii => ascii(w)?,
+        Encoding::Compressed => writeln!(w, "{}", compressed_base64(bytes)?)?,
+    }
+    writeln!(w, "</DataArray>")
+}
+
+/// VTK's inline compressed form: base64 of the header (one block: count 1, the block size,
+/// the last block's size, the compressed size, as UInt64) followed by base64 of the
+/// zlib-compressed bytes.
+fn compressed_base64(bytes: &[u8]) -> io::Result<String> {
+    use base64::Engine;
+    let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::new(6));
+    z.write_all(bytes)?;
+    let packed = z.finish()?;
+    let n = bytes.len() as u64;
+    let header: Vec<u8> = if bytes.is_empty() {
+        [0u64, 0, 0].iter().flat_map(|v| v.to_le_bytes()).collect()
+    } else {
+        [1u64, n, n, packed.len() as u64]
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect()
+    };
+    let b64 = base64::engine::general_purpose::STANDARD;
+    Ok(format!("{}{}", b64.encode(header), b64.encode(packed)))
+}
+
+fn write_array(
+    w: &mut dyn Write,
+    name: &str,
+    values: Values,
+    encoding: Encoding,
+) -> io::Result<()> {
     let (ty, components) = match values {
         Values::Scalars(_) => ("Float64", 1),
         Values::Vectors(_) => ("Float64", 3),
         Values::SymTensors(_) => ("Float64", 9),
         Values::Integers(_) => ("Int64", 1),
     };
-    writeln!(
+    let bytes: Vec<u8> = match (encoding, values) {
+        (Encoding::Ascii, _) => Vec::new(),
+        (_, Values::Scalars(v)) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+        (_, Values::Vectors(v)) => v.iter().flatten().flat_map(|x| x.to_le_bytes()).collect(),
+        (_, Values::SymTensors(v)) => v
+            .iter()
+            .flat_map(|&[t11, t22, t33, t12, t13, t23]| {
+                [t11, t12, t13, t12, t22, t23, t13, t23, t33]
+            })
+            .flat_map(|x| x.to_le_bytes())
+            .collect(),
+        (_, Values::Integers(v)) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+    };
+    write_bytes_array(
         w,
-        r#"<DataArray type="{ty}" Name="{}" NumberOfComponents="{components}" format="ascii">"#,
-        escape(name)
-    )?;
-    match values {
-        Values::Scalars(v) => {
-            for x in v {
-                writeln!(w, "{x:e}")?;
-            }
-        }
-        Values::Vectors(v) => {
-            for [x, y, z] in v {
-                writeln!(w, "{x:e} {y:e} {z:e}")?;
-            }
-        }
-        Values::SymTensors(v) => {
-            for &[t11, t22, t33, t12, t13, t23] in v {
+        name,
+        ty,
+        components,
+        &bytes,
+        encoding,
+        |w| match values {
+            Values::Scalars(v) => v.iter().try_for_each(|x| writeln!(w, "{x:e}")),
+            Values::Vectors(v) => v
+                .iter()
+                .try_for_each(|[x, y, z]| writeln!(w, "{x:e} {y:e} {z:e}")),
+            Values::SymTensors(v) => v.iter().try_for_each(|&[t11, t22, t33, t12, t13, t23]| {
                 writeln!(
                     w,
                     "{t11:e} {t12:e} {t13:e} {t12:e} {t22:e} {t23:e} {t13:e} {t23:e} {t33:e}"
-                )?;
-            }
-        }
-        Values::Integers(v) => {
-            for x in v {
-                writeln!(w, "{x}")?;
-            }
-        }
-    }
-    writeln!(w, "</DataArray>")
+                )
+            }),
+            Values::Integers(v) => v.iter().try_for_each(|x| writeln!(w, "{x}")),
+        },
+    )
 }
 
 fn escape(s: &str) -> String {

@@ -259,3 +259,52 @@ fn vtk_types_cover_every_shape() {
         assert_eq!(vtk_node_order(shape).len(), shape.nodes());
     }
 }
+
+/// The compressed encoding holds the same numbers as the ASCII one: decode it back here
+/// (base64 header and zlib block, as VTK reads it) and compare bit for bit.
+#[test]
+fn compressed_arrays_decode_to_the_ascii_values() {
+    use base64::Engine;
+    use maxillo_io::vtu::{write_vtu_with, Encoding, Values};
+    use std::io::Read;
+    let kind = maxillo_fem::element::ElementType::from_abaqus("C3D8").unwrap();
+    let mesh = maxillo_fem::generate::block(kind, [3, 2, 2], [3.0, 2.0, 1.0]);
+    let values: Vec<f64> = (0..mesh.num_nodes())
+        .map(|i| (i as f64).sin() * 1e-3)
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("c.vtu");
+    write_vtu_with(
+        &path,
+        &mesh,
+        &[("f", Values::Scalars(&values))],
+        &[],
+        Encoding::Compressed,
+    )
+    .unwrap();
+    let xml = std::fs::read_to_string(&path).unwrap();
+    assert!(xml.contains(r#"compressor="vtkZLibDataCompressor""#));
+    let start = xml.find(r#"Name="f""#).unwrap();
+    let body_start = start + xml[start..].find('>').unwrap() + 1;
+    let body_end = body_start + xml[body_start..].find("</DataArray>").unwrap();
+    let text = xml[body_start..body_end].trim();
+    let b64 = base64::engine::general_purpose::STANDARD;
+    // The header is 4 UInt64 (32 bytes): 44 base64 characters.
+    let header = b64.decode(&text[..44]).unwrap();
+    let h: Vec<u64> = header
+        .chunks(8)
+        .map(|c| u64::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    assert_eq!((h[0], h[1] as usize), (1, 8 * values.len()));
+    let packed = b64.decode(&text[44..]).unwrap();
+    assert_eq!(packed.len() as u64, h[3]);
+    let mut raw = Vec::new();
+    flate2::read::ZlibDecoder::new(&packed[..])
+        .read_to_end(&mut raw)
+        .unwrap();
+    let back: Vec<f64> = raw
+        .chunks(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    assert_eq!(back, values);
+}
