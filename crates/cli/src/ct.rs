@@ -175,6 +175,9 @@ impl Timings {
         self.0.push((name.to_string(), t.elapsed().as_secs_f64()));
         r
     }
+    pub(crate) fn record(&mut self, name: &str, seconds: f64) {
+        self.0.push((name.to_string(), seconds));
+    }
     pub(crate) fn json(&self) -> Value {
         let mut m = serde_json::Map::new();
         for (k, v) in &self.0 {
@@ -457,9 +460,12 @@ fn extract(
         maxillo_imaging::smooth::taubin(&mut mesh, a.smooth)
     });
     if a.decimate > 0 {
-        mesh = times.time(&format!("{name}_decimate"), progress, || {
-            maxillo_imaging::decimate::decimate(&mesh, a.decimate)
+        let t = Instant::now();
+        let what = format!("decimating the {name} to {} triangles", a.decimate);
+        mesh = maxillo_imaging::decimate::decimate_with_progress(&mesh, a.decimate, &mut |f| {
+            progress.fraction_quiet(f, &what)
         });
+        times.record(&format!("{name}_decimate"), t.elapsed().as_secs_f64());
     }
     let stats = mesh.edge_stats();
     let bbox = mesh.bounding_box();

@@ -54,6 +54,16 @@ impl Progress {
         }
     }
 
+    /// As [`Progress::fraction`], but nothing is printed when stderr is not a terminal
+    /// (for steps too fine-grained to log line by line).
+    pub fn fraction_quiet(&self, fraction: f64, line: &str) {
+        if self.bar.is_some() {
+            self.fraction(fraction, line);
+        } else {
+            crate::output::set_phase(line);
+        }
+    }
+
     pub fn finish(&self) {
         if let Some(b) = &self.bar {
             b.finish_and_clear();

@@ -100,6 +100,16 @@ impl PartialOrd for Candidate {
 /// Decimates `mesh` to at most `target` triangles where possible (collapses that would
 /// break the manifold are skipped, so the result may keep more). Returns the new mesh.
 pub fn decimate(mesh: &TriMesh, target: usize) -> TriMesh {
+    decimate_with_progress(mesh, target, &mut |_| {})
+}
+
+/// As [`decimate`], calling `progress` with the fraction of the collapses done (0 to 1)
+/// every 1% or so.
+pub fn decimate_with_progress(
+    mesh: &TriMesh,
+    target: usize,
+    progress: &mut dyn FnMut(f64),
+) -> TriMesh {
     if mesh.triangles.len() <= target {
         return mesh.clone();
     }
@@ -166,7 +176,13 @@ pub fn decimate(mesh: &TriMesh, target: usize) -> TriMesh {
         }
     }
     let mut live = tris.len();
+    let (start, step) = (live, ((live - target) / 100).max(1));
+    let mut next_report = live;
     while live > target {
+        if live <= next_report {
+            progress((start - live) as f64 / (start - target) as f64);
+            next_report = live.saturating_sub(step);
+        }
         let Some(c) = heap.pop() else { break };
         let (u, v) = (c.u, c.v);
         if dead_vertex[u as usize]
