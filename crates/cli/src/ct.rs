@@ -637,6 +637,7 @@ pub fn demo(out: &Path) -> Result<Value> {
                     _ => "three-quarter, from the patient's front left".into(),
                 },
                 colours: None,
+                legend: Vec::new(),
                 note: Some(format!(
                     "{} triangles, {} smoothing iterations; LPS (x left, y post., z sup.)",
                     mesh.triangles.len(),

@@ -372,6 +372,7 @@ fn caption(
             (lo, hi, label.to_string())
         }),
         note,
+        legend: Vec::new(),
     }
 }
 
@@ -416,25 +417,35 @@ fn atlas_pictures(dir: &Path, atlas: &Atlas) -> Result<Vec<String>> {
     let l = atlas.params.layers;
     let skin = surface(coords, &atlas.layer_outer_faces(2 * l - 1), None, None);
     let mt = atlas.muscle_triangles();
-    let mut id = vec![0.0; coords.len()];
+    // One colour per muscle kind (left and right alike), passive tissue grey, with a legend.
+    let palette: [[f64; 3]; 6] = [
+        [0.85, 0.33, 0.10],
+        [0.93, 0.69, 0.13],
+        [0.47, 0.67, 0.19],
+        [0.30, 0.75, 0.93],
+        [0.49, 0.18, 0.56],
+        [0.64, 0.08, 0.18],
+    ];
+    let mut colour = vec![[0.85, 0.85, 0.82]; coords.len()];
+    let mut kinds = std::collections::BTreeMap::new();
     for (t, mi) in &mt {
+        let kind = atlas.muscles[*mi].kind;
+        let c = palette[kind as usize % palette.len()];
+        kinds.insert(kind as usize, (format!("{kind:?}"), c));
         for &a in t {
-            id[a] = 1.0 + atlas.muscles[*mi].kind as usize as f64;
+            colour[a] = c;
         }
     }
-    // the hypodermis's outer surface with the muscles coloured by kind (passive: blue)
-    let muscles = surface(
-        coords,
-        &atlas.layer_outer_faces(l - 1),
-        None,
-        Some(&|a| id[a]),
-    );
-    let legend = Some(
-        "muscle colours: blue passive tissue, then by muscle kind toward red (see summary.json muscles)"
-            .to_string(),
-    );
-    let ids = muscles.scalars.clone().unwrap_or_default();
-    Ok(vec![
+    let muscles = surface(coords, &atlas.layer_outer_faces(l - 1), None, None);
+    let vertex_colours: Vec<[f64; 3]> = muscles_nodes(&atlas.layer_outer_faces(l - 1))
+        .iter()
+        .map(|&a| colour[a])
+        .collect();
+    let legend: Vec<(String, [f64; 3])> =
+        std::iter::once(("passive tissue".to_string(), [0.85, 0.85, 0.82]))
+            .chain(kinds.into_values())
+            .collect();
+    let mut pictures = vec![
         save(
             dir,
             "atlas_front.png",
@@ -459,31 +470,42 @@ fn atlas_pictures(dir: &Path, atlas: &Atlas) -> Result<Vec<String>> {
                 None,
             ),
         )?,
-        save(
-            dir,
-            "muscles_front.png",
-            &muscles,
-            View::Front,
-            caption(
-                "Face atlas: the six muscles under the skin",
-                View::Front,
-                Some((&ids, "muscle kind")),
-                legend.clone(),
-            ),
-        )?,
-        save(
-            dir,
-            "muscles_profile.png",
-            &muscles,
-            View::Profile,
-            caption(
-                "Face atlas: the six muscles under the skin",
-                View::Profile,
-                Some((&ids, "muscle kind")),
-                legend,
-            ),
-        )?,
-    ])
+    ];
+    for (view, name) in [
+        (View::Front, "muscles_front.png"),
+        (View::Profile, "muscles_profile.png"),
+    ] {
+        let mut c = caption(
+            "Face atlas: the six muscles under the skin (left and right)",
+            view,
+            None,
+            None,
+        );
+        c.legend = legend.clone();
+        let img = render::render_rgb(
+            &muscles.vertices,
+            &muscles.triangles,
+            &vertex_colours,
+            &muscles.edges,
+            view,
+            (700, 790),
+        );
+        let framed = render::frame_captioned(&img, &muscles.vertices, view, (900, 900), &c);
+        render::save_png(&framed, &dir.join(name))?;
+        pictures.push(name.to_string());
+    }
+    Ok(pictures)
+}
+
+/// The nodes of element faces in the order [`surface`] numbers its vertices.
+fn muscles_nodes(faces: &[Vec<usize>]) -> Vec<usize> {
+    let mut seen = std::collections::HashSet::new();
+    faces
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|a| seen.insert(*a))
+        .collect()
 }
 
 #[derive(Debug, Deserialize)]

@@ -561,6 +561,7 @@ fn pictures(a: &MatchArgs, model: &Model, ct_skin: &TriMesh, distances: &[f64]) 
             title: "Patient model over the CT skin: distance of the skin nodes to the CT skin".into(),
             view: crate::face::view_name(view),
             colours: Some((0.0, hi, "distance (mm)".into())),
+            legend: Vec::new(),
             note: Some(
                 "grey: the CT skin; coloured: the matched model's skin (drawn 2 mm toward the viewer)"
                     .into(),

@@ -51,9 +51,40 @@ pub fn render_with_edges(
     view: View,
     size: (u32, u32),
 ) -> RgbImage {
+    let colour = |v: usize| -> [f64; 3] {
+        match vertex_scalars {
+            Some(sc) if sc.len() == vertices.len() && sc[v].is_nan() => [0.85, 0.85, 0.82],
+            Some(sc) if sc.len() == vertices.len() => {
+                let (mn, mx) = sc
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                        (a.min(x), b.max(x))
+                    });
+                colour_map(if mx > mn {
+                    (sc[v] - mn) / (mx - mn)
+                } else {
+                    0.5
+                })
+            }
+            _ => [0.85, 0.85, 0.82],
+        }
+    };
+    let colours: Vec<[f64; 3]> = (0..vertices.len()).map(colour).collect();
+    render_rgb(vertices, triangles, &colours, edges, view, size)
+}
+
+/// As [`render_with_edges`], with one RGB colour (0..1) per vertex.
+pub fn render_rgb(
+    vertices: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    colours: &[[f64; 3]],
+    edges: &[[u32; 2]],
+    view: View,
+    size: (u32, u32),
+) -> RgbImage {
     let (w, h) = (size.0.max(1), size.1.max(1));
     let mut img = RgbImage::from_pixel(w, h, image::Rgb([255, 255, 255]));
-    if vertices.is_empty() || triangles.is_empty() {
+    if vertices.is_empty() || triangles.is_empty() || colours.len() != vertices.len() {
         return img;
     }
     let (fwd, right, up) = view.frame();
@@ -82,25 +113,6 @@ pub fn render_with_edges(
         })
         .collect();
     let normals = vertex_normals(vertices, triangles);
-    let colour = |v: usize| -> [f64; 3] {
-        match vertex_scalars {
-            Some(sc) if sc.len() == vertices.len() && sc[v].is_nan() => [0.85, 0.85, 0.82],
-            Some(sc) if sc.len() == vertices.len() => {
-                let (mn, mx) = sc
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-                        (a.min(x), b.max(x))
-                    });
-                colour_map(if mx > mn {
-                    (sc[v] - mn) / (mx - mn)
-                } else {
-                    0.5
-                })
-            }
-            _ => [0.85, 0.85, 0.82],
-        }
-    };
-    let colours: Vec<[f64; 3]> = (0..vertices.len()).map(colour).collect();
     let mut depth = vec![f64::INFINITY; (w * h) as usize];
     for t in triangles {
         let [a, b, c] = t.map(|i| i as usize);
@@ -188,6 +200,8 @@ pub struct Caption {
     pub colours: Option<(f64, f64, String)>,
     /// A note such as the deformation scale ("displacements at true scale").
     pub note: Option<String>,
+    /// A legend of named colours (RGB 0..1), drawn on the right.
+    pub legend: Vec<(String, [f64; 3])>,
 }
 
 /// Pixels per model unit of [`render`] for these vertices, view and size (the mesh fills
@@ -229,6 +243,25 @@ pub fn render_captioned(
     image::imageops::overlay(&mut img, &picture, 0, 60);
     let per_mm = pixels_per_unit(vertices, view, inner);
     draw_caption(&mut img, caption, per_mm, bar_w, inner);
+    img
+}
+
+/// Puts an already rendered `picture` of `vertices` (as [`render_rgb`] made it, its size
+/// leaving 200 pixels on the right and 110 below) into a captioned frame of `size`: title,
+/// view, scale bar and the caption's legend on the right.
+pub fn frame_captioned(
+    picture: &RgbImage,
+    vertices: &[[f64; 3]],
+    view: View,
+    size: (u32, u32),
+    caption: &Caption,
+) -> RgbImage {
+    let (w, h) = size;
+    let inner = picture.dimensions();
+    let mut img = RgbImage::from_pixel(w, h, image::Rgb([255, 255, 255]));
+    image::imageops::overlay(&mut img, picture, 0, 60);
+    let per_mm = pixels_per_unit(vertices, view, inner);
+    draw_caption(&mut img, caption, per_mm, w.saturating_sub(inner.0), inner);
     img
 }
 
@@ -279,6 +312,16 @@ fn draw_caption(img: &mut RgbImage, caption: &Caption, per_mm: f64, bar_w: u32, 
             let _ = root.draw(&Text::new(format!("{v:.3}"), (x0 + 30, y - 8), font(15)));
         }
         let _ = root.draw(&Text::new(label.clone(), (x0 - 10, top - 24), font(15)));
+    }
+    for (k, (name, c)) in caption.legend.iter().enumerate() {
+        let x0 = inner.0 as i32 + 10;
+        let y = 90 + 28 * k as i32;
+        let rgb = c.map(|v| (255.0 * v.clamp(0.0, 1.0)).round() as u8);
+        let _ = root.draw(&Rectangle::new(
+            [(x0, y), (x0 + 18, y + 18)],
+            RGBColor(rgb[0], rgb[1], rgb[2]).filled(),
+        ));
+        let _ = root.draw(&Text::new(name.clone(), (x0 + 24, y + 1), font(14)));
     }
     let _ = root.present();
 }
