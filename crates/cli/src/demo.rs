@@ -160,6 +160,7 @@ pub fn run(args: &Args) -> Result<()> {
         mass: "consistent".into(),
         threads: None,
         deck_label: Some("slab/slab.inp".into()),
+        guards: Default::default(),
     })?;
     eprintln!("maxillo demo: synthetic head CT -> skin and skull surfaces");
     let ct = crate::ct::demo(&args.out)?;

@@ -60,6 +60,24 @@ pub struct Args {
     /// How summary.json names the deck (default: its path).
     #[arg(skip)]
     pub deck_label: Option<String>,
+    #[command(flatten)]
+    pub guards: Guards,
+}
+
+/// Bounds on the work a deck may ask for.
+#[derive(clap::Args, Debug, Default)]
+pub struct Guards {
+    /// The most increments of each nonlinear step (replaces the deck's *STEP, INC=, whose
+    /// default is 100).
+    #[arg(long)]
+    pub max_increments: Option<usize>,
+    /// Wall-clock limit in seconds for the whole solve, checked before each increment of a
+    /// nonlinear step.
+    #[arg(long)]
+    pub time_limit: Option<f64>,
+    /// Safe mode for untrusted decks: *INCLUDE only reaches files inside the deck's folder.
+    #[arg(long)]
+    pub safe: bool,
 }
 
 /// Adds the deck location of an element named in an engine error.
@@ -120,11 +138,25 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
         "lumped" => MassKind::Lumped,
         other => bail!("--mass {other:?}: expected consistent or lumped"),
     };
+    let max_increments = match args.guards.max_increments {
+        Some(0) => bail!("--max-increments 0: expected at least 1 increment"),
+        n => n,
+    };
+    let deadline = match args.guards.time_limit {
+        Some(s) if !(s.is_finite() && s > 0.0 && s < 1e9) => {
+            bail!("--time-limit {s}: expected a positive number of seconds")
+        }
+        Some(s) => Some(t_start + std::time::Duration::from_secs_f64(s)),
+        None => None,
+    };
     let progress = Progress::new();
 
     progress.phase("reading deck");
     let t = Instant::now();
-    let deck = deck::read(&args.deck)?;
+    let read_options = deck::ReadOptions {
+        safe: args.guards.safe,
+    };
+    let deck = deck::read_with(&args.deck, &read_options)?;
     let t_read = t.elapsed().as_secs_f64();
     let model = &deck.model;
     if model.steps.is_empty() {
@@ -137,6 +169,8 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
         ordering,
         precision,
         threads,
+        max_increments,
+        deadline,
     };
     output::ensure_dir(&args.out)?;
     let mut run = Run::new(model, &args.out);

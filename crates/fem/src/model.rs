@@ -172,7 +172,14 @@ pub struct Step {
     pub gravity: Vec<Gravity>,
     /// `*CONTROLS` in effect for the step.
     pub controls: Controls,
+    /// The most increments a nonlinear (NLGEOM static or dynamic) step may take (`*STEP,
+    /// INC=n`; a deck without `INC=` gets Abaqus's [`DEFAULT_MAX_INCREMENTS`]); `None`: no
+    /// limit. A step that needs more stops with `SolveError::TooManyIncrements`.
+    pub max_increments: Option<usize>,
 }
+
+/// Abaqus's default for `*STEP, INC=`: 100 increments per step.
+pub const DEFAULT_MAX_INCREMENTS: usize = 100;
 
 impl Step {
     /// An empty static step.
@@ -186,6 +193,7 @@ impl Step {
             pressures: Vec::new(),
             gravity: Vec::new(),
             controls: Controls::default(),
+            max_increments: None,
         }
     }
 }

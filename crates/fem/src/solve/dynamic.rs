@@ -144,7 +144,10 @@ impl Residual for Hht<'_> {
 /// # Errors
 /// [`SolveError::NoDensity`] for an element without density; [`SolveError::NotConverged`] /
 /// [`SolveError::Inverted`] when the time increment collapses below its minimum (or fails
-/// with `DIRECT`); other [`SolveError`]s for invalid loads or materials.
+/// with `DIRECT`); [`SolveError::TooManyIncrements`] when the step needs more than its
+/// increment limit, [`SolveError::TimeLimit`] past the deadline, [`SolveError::NonFinite`]
+/// when the state after an increment is not finite; other [`SolveError`]s for invalid loads
+/// or materials.
 #[allow(clippy::too_many_arguments)]
 pub fn solve_dynamic(
     sys: &mut System,
@@ -261,6 +264,7 @@ pub fn solve_dynamic(
     let (mut internal, mut work) = (0.0, 0.0);
     let zero = vec![0.0; ndof];
     while t < total * (1.0 - 1e-12) {
+        sys.may_continue(step, increments.len(), t, total)?;
         if t + dt > total * (1.0 - 1e-9) {
             dt = total - t;
         }
@@ -303,6 +307,16 @@ pub fn solve_dynamic(
                     a_new[g] = an[eq];
                     v_new[g] = vn[eq];
                 }
+                let after = |what: &str| {
+                    format!(
+                        "the {what} after increment {} (step time {:.6e})",
+                        increments.len() + 1,
+                        t + dt
+                    )
+                };
+                linear::check_finite(model, step, &f_ext, &after("displacement"), &trial)?;
+                linear::check_finite(model, step, &f_ext, &after("velocity"), &v_new)?;
+                linear::check_finite(model, step, &f_ext, &after("acceleration"), &a_new)?;
                 for g in 0..ndof {
                     let du = trial[g] - u[g];
                     internal += 0.5 * (f_int_n[g] + f_int_new[g]) * du;

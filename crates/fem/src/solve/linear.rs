@@ -46,6 +46,12 @@ pub struct Options {
     pub precision: PrecisionChoice,
     /// Threads for the factorization and assembly (the rayon pool is used for assembly).
     pub threads: usize,
+    /// The most increments of a nonlinear step; `Some` replaces the step's own limit
+    /// (`Step::max_increments`).
+    pub max_increments: Option<usize>,
+    /// Wall-clock deadline for nonlinear steps, checked before each increment
+    /// ([`SolveError::TimeLimit`] once passed).
+    pub deadline: Option<Instant>,
 }
 
 impl Default for Options {
@@ -54,6 +60,8 @@ impl Default for Options {
             ordering: OrderingChoice::Auto,
             precision: PrecisionChoice::Auto,
             threads: rayon::current_num_threads(),
+            max_increments: None,
+            deadline: None,
         }
     }
 }
@@ -138,8 +146,12 @@ pub fn element_stiffness(model: &Model, e: usize) -> Result<DMatrix<f64>, SolveE
 /// Checks every element's Jacobian at its quadrature points and nodes.
 ///
 /// # Errors
-/// [`SolveError::Element`] naming the first inverted or degenerate element.
+/// [`SolveError::Element`] naming the first inverted or degenerate element,
+/// [`SolveError::EmptyModel`] for a model without elements.
 pub fn check_elements(model: &Model) -> Result<(), SolveError> {
+    if model.mesh.elements.is_empty() {
+        return Err(SolveError::EmptyModel);
+    }
     (0..model.mesh.elements.len())
         .into_par_iter()
         .try_for_each(|e| {
@@ -176,6 +188,16 @@ pub fn external_forces(model: &Model, step: &Step) -> Result<Vec<f64>, SolveErro
             });
         }
         f[l.node * dpn + l.dof] += l.value;
+        if !f[l.node * dpn + l.dof].is_finite() {
+            return Err(non_finite(
+                step,
+                format!(
+                    "the concentrated load (*CLOAD) on node {}, dof {}",
+                    mesh.node_labels[l.node],
+                    l.dof + 1
+                ),
+            ));
+        }
     }
     for p in &step.pressures {
         let elem = &mesh.elements[p.element];
@@ -192,6 +214,16 @@ pub fn external_forces(model: &Model, step: &Step) -> Result<Vec<f64>, SolveErro
             face: p.face + 1,
             faces: faces::face_count(elem.kind.shape),
         })?;
+        if fe.iter().any(|v| !v.is_finite()) {
+            return Err(non_finite(
+                step,
+                format!(
+                    "the pressure (*DLOAD P{}) on element {}",
+                    p.face + 1,
+                    elem.label
+                ),
+            ));
+        }
         for (k, g) in assembly_dofs(&elem.nodes, dpn).into_iter().enumerate() {
             f[g] += fe[k];
         }
@@ -211,11 +243,74 @@ pub fn external_forces(model: &Model, step: &Step) -> Result<Vec<f64>, SolveErro
         let coords = mesh.element_coords(g.element);
         let fe = el::body_load(elem.kind, &coords, b, model.sections[g.element].thickness)
             .map_err(|s| element_error(model, g.element, s))?;
+        if fe.iter().any(|v| !v.is_finite()) {
+            return Err(non_finite(
+                step,
+                format!("the gravity load (*DLOAD GRAV) on element {}", elem.label),
+            ));
+        }
         for (k, gd) in assembly_dofs(&elem.nodes, dpn).into_iter().enumerate() {
             f[gd] += fe[k];
         }
     }
+    if let Some(g) = f.iter().position(|v| !v.is_finite()) {
+        return Err(non_finite(
+            step,
+            format!(
+                "the total load on node {}, dof {}",
+                mesh.node_labels[g / dpn],
+                g % dpn + 1
+            ),
+        ));
+    }
     Ok(f)
+}
+
+fn non_finite(step: &Step, what: String) -> SolveError {
+    SolveError::NonFinite {
+        step: step.name.clone(),
+        what,
+        hint: String::new(),
+    }
+}
+
+/// Checks that a result vector (full dof vector, `what` says which) holds finite numbers.
+///
+/// # Errors
+/// [`SolveError::NonFinite`] naming the first node and dof that is not, and the step's
+/// largest load (the usual cause: loads too large for double precision).
+pub fn check_finite(
+    model: &Model,
+    step: &Step,
+    f_ext: &[f64],
+    what: &str,
+    values: &[f64],
+) -> Result<(), SolveError> {
+    let Some(g) = values.iter().position(|v| !v.is_finite()) else {
+        return Ok(());
+    };
+    let dpn = model.dofs_per_node();
+    let label = |g: usize| model.mesh.node_labels.get(g / dpn).copied().unwrap_or(0);
+    let largest = f_ext
+        .iter()
+        .enumerate()
+        .fold(None, |best: Option<(usize, f64)>, (i, &v)| match best {
+            Some((_, b)) if b >= v.abs() => best,
+            _ => Some((i, v.abs())),
+        });
+    let hint = match largest {
+        Some((i, v)) if v > 0.0 => format!(
+            "the largest load of the step is {v:.3e} on node {}, dof {}: loads this large overflow double precision",
+            label(i),
+            i % dpn + 1
+        ),
+        _ => String::new(),
+    };
+    Err(SolveError::NonFinite {
+        step: step.name.clone(),
+        what: format!("{what} of node {}, dof {}", label(g), g % dpn + 1),
+        hint,
+    })
 }
 
 fn assembly_dofs(nodes: &[usize], dpn: usize) -> Vec<usize> {
@@ -297,7 +392,8 @@ pub fn singular_error(model: &Model, dofs: &DofMap, err: SparseError) -> SolveEr
 ///
 /// # Errors
 /// [`SolveError`]: an inverted element, a material without elastic constants, a free
-/// rigid-body motion, a singular stiffness, an invalid load.
+/// rigid-body motion, a singular stiffness, an invalid load, a load or displacement that is
+/// not finite ([`SolveError::NonFinite`]), a model without elements.
 pub fn solve_static(
     model: &Model,
     step: &Step,
@@ -359,7 +455,9 @@ pub fn solve_static(
 
     let t = Instant::now();
     let u = dofs.expand(&rhs);
+    check_finite(model, step, &f_ext, "the displacement", &u)?;
     let reactions = reactions(model, &dofs, &u, &f_ext)?;
+    check_finite(model, step, &f_ext, "the reaction force", &reactions)?;
     let t_recover = t.elapsed().as_secs_f64();
     Ok(StaticSolution {
         dpn,

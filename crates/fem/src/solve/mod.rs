@@ -78,4 +78,33 @@ pub enum SolveError {
         size: f64,
         minimum: f64,
     },
+    /// A nonlinear step needs more increments than it may take (`*STEP, INC=`, or the
+    /// solver options' `max_increments`).
+    #[error("step {step}: stopped after {limit} increments at step time {time:.6e} of {total:.6e}; the step allows at most {limit} increments (raise *STEP, INC= or the initial increment)")]
+    TooManyIncrements {
+        step: String,
+        limit: usize,
+        time: f64,
+        total: f64,
+    },
+    /// The wall-clock deadline of the solver options passed during a nonlinear step.
+    #[error("step {step}: the time limit ran out after {increments} increments, at step time {time:.6e} of {total:.6e}")]
+    TimeLimit {
+        step: String,
+        increments: usize,
+        time: f64,
+        total: f64,
+    },
+    /// A load, or a result, that is not a finite number (NaN or infinite): loads too large
+    /// for double precision, or a result that overflowed.
+    #[error("step {step}: {what} is not a finite number{}", if hint.is_empty() { String::new() } else { format!(" ({hint})") })]
+    NonFinite {
+        step: String,
+        /// The load or result at fault, e.g. "the displacement of node 12, dof 3".
+        what: String,
+        /// The largest load of the step, or an empty string.
+        hint: String,
+    },
+    #[error("the model has no elements: nothing to solve")]
+    EmptyModel,
 }

@@ -168,6 +168,45 @@ pub struct System<'m> {
     pub nlgeom: bool,
     pub ordering: String,
     pub timings: NonlinearTimings,
+    /// Replaces each step's `max_increments` when `Some` (from [`Options::max_increments`]).
+    pub max_increments: Option<usize>,
+    /// Wall-clock deadline (from [`Options::deadline`]).
+    pub deadline: Option<Instant>,
+}
+
+impl System<'_> {
+    /// Refuses to start another increment of `step` when its increment limit or the
+    /// deadline is reached; `done` increments brought the step to `time` of `total`.
+    ///
+    /// # Errors
+    /// [`SolveError::TooManyIncrements`] or [`SolveError::TimeLimit`].
+    pub(crate) fn may_continue(
+        &self,
+        step: &Step,
+        done: usize,
+        time: f64,
+        total: f64,
+    ) -> Result<(), SolveError> {
+        if let Some(limit) = self.max_increments.or(step.max_increments) {
+            if done >= limit {
+                return Err(SolveError::TooManyIncrements {
+                    step: step.name.clone(),
+                    limit,
+                    time,
+                    total,
+                });
+            }
+        }
+        if self.deadline.is_some_and(|d| Instant::now() >= d) {
+            return Err(SolveError::TimeLimit {
+                step: step.name.clone(),
+                increments: done,
+                time,
+                total,
+            });
+        }
+        Ok(())
+    }
 }
 
 const BATCH: usize = 2048;
@@ -213,6 +252,8 @@ impl<'m> System<'m> {
                 symbolic: t_symbolic,
                 ..NonlinearTimings::default()
             },
+            max_increments: options.max_increments,
+            deadline: options.deadline,
         })
     }
 
@@ -425,17 +466,18 @@ pub(crate) fn mean_force(dofs: &DofMap, f: &[f64], eps: f64) -> f64 {
         .zip(&dofs.dofs)
         .filter(|(_, d)| !matches!(d, Dof::Unused))
         .fold(0.0f64, |m, (v, _)| m.max(v.abs()));
+    // Summed relative to the largest, so that large finite forces cannot overflow.
     let (mut sum, mut n) = (0.0, 0usize);
     for (v, d) in f.iter().zip(&dofs.dofs) {
         if !matches!(d, Dof::Unused) && v.abs() > eps * max && v.abs() > 0.0 {
-            sum += v.abs();
+            sum += v.abs() / max;
             n += 1;
         }
     }
     if n == 0 {
         0.0
     } else {
-        sum / n as f64
+        sum / n as f64 * max
     }
 }
 
@@ -490,7 +532,11 @@ pub(crate) fn newton(
         corrections: Vec::new(),
     };
     let mut q = q_of(q0);
-    if !has_dfix && (amax(&r) <= controls.zero_flux * q || amax(&r) == 0.0) {
+    let r0 = amax(&r);
+    if !r0.is_finite() || !q.is_finite() {
+        return Err(Failure::Diverged);
+    }
+    if !has_dfix && (r0 <= controls.zero_flux * q || r0 == 0.0) {
         return Ok((record, q0));
     }
     let equations = sys.dofs.equations.clone();
@@ -609,6 +655,10 @@ pub(crate) fn newton(
         record
             .corrections
             .push(if dumax > 0.0 { cmax / dumax } else { 0.0 });
+        // An overflowing residual never passes the tests below (inf <= inf).
+        if !rmax.is_finite() || !q.is_finite() {
+            return Err(Failure::Diverged);
+        }
         let small_residual = rmax <= controls.zero_flux * q || rmax == 0.0;
         if small_residual || (rmax <= controls.residual * q && cmax <= controls.correction * dumax)
         {
@@ -620,9 +670,6 @@ pub(crate) fn newton(
             && history[n - 1] > history[n - 2]
             && history[n - 2] > history[n - 3]
         {
-            return Err(Failure::Diverged);
-        }
-        if !rmax.is_finite() {
             return Err(Failure::Diverged);
         }
     }
@@ -672,8 +719,11 @@ pub struct StepStart {
 ///
 /// # Errors
 /// [`SolveError::NotConverged`] or [`SolveError::Inverted`] when an increment fails at the
-/// minimum size (or with `DIRECT`), naming the increment and step time; other
-/// [`SolveError`]s for invalid loads or materials.
+/// minimum size (or with `DIRECT`), naming the increment and step time;
+/// [`SolveError::TooManyIncrements`] when the step needs more than its increment limit,
+/// [`SolveError::TimeLimit`] past the deadline, [`SolveError::NonFinite`] when a load or
+/// the displacements after an increment are not finite; other [`SolveError`]s for invalid
+/// loads or materials.
 pub fn solve_static_nonlinear(
     sys: &mut System,
     step: &Step,
@@ -703,6 +753,7 @@ pub fn solve_static_nonlinear(
     let mut f_ext = f0.clone();
     let mut last_f_int = vec![0.0; ndof];
     while t < total * (1.0 - 1e-12) {
+        sys.may_continue(step, increments.len(), t, total)?;
         if t + dt > total * (1.0 - 1e-9) {
             dt = total - t;
         }
@@ -726,6 +777,12 @@ pub fn solve_static_nonlinear(
         let f_int_now = std::mem::take(&mut problem.last_f_int);
         match outcome {
             Ok((mut record, q)) => {
+                let what = format!(
+                    "the displacement after increment {} (step time {:.6e})",
+                    increments.len() + 1,
+                    t + dt
+                );
+                linear::check_finite(model, step, &f_s, &what, &trial_u)?;
                 t += dt;
                 u = trial_u;
                 f_ext = f_s;

@@ -4,7 +4,7 @@
 //! resolved to 0-based indices once, when the first `*STEP` starts (or at the end of the
 //! deck); history data inside steps is then resolved as it is read.
 
-use std::collections::{BTreeMap, HashMap, HashSet};
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::path::PathBuf;
 
 use maxillo_fem::element::ElementType;
@@ -18,13 +18,34 @@ use super::error::DeckError;
 use super::lines::{parse_label, Loc};
 use super::Deck;
 
-/// A member of a node or element set, by label.
-#[derive(Clone, Debug)]
-pub(crate) enum Member {
-    /// An explicit label: it must exist.
-    Label(u64, Loc),
-    /// `GENERATE` range: labels that do not exist are skipped, as CalculiX does.
-    Range { first: u64, last: u64, step: u64 },
+/// A node or element set as written: explicit labels and `GENERATE` ranges, each kept once
+/// (a set naming another set takes the union, so nesting cannot multiply members).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct SetDef {
+    /// Explicit labels (each must exist), with where each was first named.
+    pub labels: BTreeMap<u64, Loc>,
+    /// `GENERATE` ranges (first, last, step): labels that do not exist are skipped, as
+    /// CalculiX does.
+    pub ranges: BTreeSet<(u64, u64, u64)>,
+}
+
+impl SetDef {
+    /// Adds `label`, named at `loc`.
+    pub fn add(&mut self, label: u64, loc: &Loc) {
+        self.labels.entry(label).or_insert_with(|| loc.clone());
+    }
+
+    /// Adds every member of `other`, in time linear in the sizes of both.
+    pub fn union(&mut self, other: &SetDef) {
+        if self.labels.is_empty() {
+            self.labels = other.labels.clone();
+        } else {
+            for (&l, loc) in &other.labels {
+                self.labels.entry(l).or_insert_with(|| loc.clone());
+            }
+        }
+        self.ranges.extend(other.ranges.iter().copied());
+    }
 }
 
 #[derive(Debug)]
@@ -116,6 +137,8 @@ pub(crate) struct StepState {
     pub renewed: Renewed,
     /// `*CONTROLS` in effect.
     pub controls: Controls,
+    /// `*STEP, INC=` (Abaqus's default 100 when absent).
+    pub max_increments: usize,
 }
 
 /// The model data once resolved to indices.
@@ -140,8 +163,8 @@ pub(crate) struct Builder {
     pub node_index: HashMap<u64, usize>,
     pub elements: Vec<PendingElement>,
     pub element_index: HashMap<u64, usize>,
-    pub node_sets: BTreeMap<String, Vec<Member>>,
-    pub element_sets: BTreeMap<String, Vec<Member>>,
+    pub node_sets: BTreeMap<String, SetDef>,
+    pub element_sets: BTreeMap<String, SetDef>,
     pub materials: Vec<Material>,
     pub material_locs: Vec<Loc>,
     pub material_index: HashMap<String, usize>,
@@ -170,46 +193,58 @@ fn undefined(loc: &Loc, what: &'static str, name: impl ToString) -> DeckError {
     }
 }
 
-/// Resolves set members to sorted, unique indices.
-fn resolve_members(
-    members: &[Member],
+/// The indices of the existing labels of a `GENERATE` range, in time linear in the smaller
+/// of the range and the model.
+fn range_members(first: u64, last: u64, step: u64, index: &HashMap<u64, usize>) -> Vec<usize> {
+    let count = (last - first) / step + 1;
+    if count as usize <= 4 * index.len() + 16 {
+        let mut out = Vec::new();
+        let mut l = first;
+        while l <= last {
+            out.extend(index.get(&l));
+            l = match l.checked_add(step) {
+                Some(next) => next,
+                None => break,
+            };
+        }
+        out
+    } else {
+        index
+            .iter()
+            .filter(|(&l, _)| l >= first && l <= last && (l - first) % step == 0)
+            .map(|(_, &i)| i)
+            .collect()
+    }
+}
+
+/// Resolves every set to sorted, unique indices; each distinct range is resolved once, so
+/// no set can hold more members than the model has entities.
+fn resolve_sets(
+    sets: &BTreeMap<String, SetDef>,
     index: &HashMap<u64, usize>,
     what: &'static str,
-) -> Result<Vec<usize>, DeckError> {
-    let mut out = Vec::new();
-    for m in members {
-        match m {
-            Member::Label(label, loc) => {
-                out.push(
-                    *index
-                        .get(label)
-                        .ok_or_else(|| undefined(loc, what, label))?,
-                );
-            }
-            Member::Range { first, last, step } => {
-                let count = (last - first) / step + 1;
-                if count as usize <= 4 * index.len() + 16 {
-                    let mut l = *first;
-                    while l <= *last {
-                        out.extend(index.get(&l));
-                        l = match l.checked_add(*step) {
-                            Some(next) => next,
-                            None => break,
-                        };
-                    }
-                } else {
-                    out.extend(
-                        index
-                            .iter()
-                            .filter(|(&l, _)| l >= *first && l <= *last && (l - first) % step == 0)
-                            .map(|(_, &i)| i),
-                    );
-                }
-            }
+) -> Result<BTreeMap<String, Vec<usize>>, DeckError> {
+    let mut ranges: HashMap<(u64, u64, u64), Vec<usize>> = HashMap::new();
+    let mut out = BTreeMap::new();
+    for (name, def) in sets {
+        let mut members = Vec::with_capacity(def.labels.len());
+        for (label, loc) in &def.labels {
+            members.push(
+                *index
+                    .get(label)
+                    .ok_or_else(|| undefined(loc, what, label))?,
+            );
         }
+        for &(first, last, step) in &def.ranges {
+            let r = ranges
+                .entry((first, last, step))
+                .or_insert_with(|| range_members(first, last, step, index));
+            members.extend_from_slice(r);
+        }
+        members.sort_unstable();
+        members.dedup();
+        out.insert(name.clone(), members);
     }
-    out.sort_unstable();
-    out.dedup();
     Ok(out)
 }
 
@@ -228,19 +263,8 @@ impl Builder {
 
     fn resolve(&mut self) -> Result<Closed, DeckError> {
         let mesh = self.mesh()?;
-        let node_sets = self
-            .node_sets
-            .iter()
-            .map(|(name, m)| Ok((name.clone(), resolve_members(m, &self.node_index, "node")?)))
-            .collect::<Result<BTreeMap<_, _>, DeckError>>()?;
-        let element_sets = self
-            .element_sets
-            .iter()
-            .map(|(name, m)| {
-                let members = resolve_members(m, &self.element_index, "element")?;
-                Ok((name.clone(), members))
-            })
-            .collect::<Result<BTreeMap<_, _>, DeckError>>()?;
+        let node_sets = resolve_sets(&self.node_sets, &self.node_index, "node")?;
+        let element_sets = resolve_sets(&self.element_sets, &self.element_index, "element")?;
         let element_lines = self
             .elements
             .iter()
@@ -451,6 +475,7 @@ impl Builder {
                 })
                 .collect(),
             controls: state.controls,
+            max_increments: Some(state.max_increments),
         });
         self.carried = state.loads;
         Ok(())
@@ -471,6 +496,12 @@ impl Builder {
             Some(closed) => closed,
             None => self.resolve()?,
         };
+        if closed.mesh.elements.is_empty() {
+            return Err(DeckError::EmptyModel {
+                file: files.first().cloned().unwrap_or_default(),
+                nodes: closed.mesh.coords.len(),
+            });
+        }
         let model = Model {
             heading: self.heading,
             mesh: closed.mesh,

@@ -143,6 +143,72 @@ pub enum DeckError {
     },
     #[error("{}:{line}: the *STEP started here has no *END STEP", file.display())]
     UnterminatedStep { file: PathBuf, line: usize },
+    /// The deck file itself is refused (not a regular file, or too large).
+    #[error("{}: cannot read the deck: {reason}", file.display())]
+    BadDeckFile { file: PathBuf, reason: Refusal },
+    /// An `*INCLUDE` that is refused before its file is read.
+    #[error("{}:{line}: *INCLUDE, INPUT={}: {reason}", file.display(), include.display())]
+    BadInclude {
+        file: PathBuf,
+        line: usize,
+        /// The `INPUT=` value as written.
+        include: PathBuf,
+        reason: Refusal,
+    },
+    #[error("{}:{line}: the line is {bytes} bytes long; maxillo reads lines of at most {limit} bytes", file.display())]
+    LineTooLong {
+        file: PathBuf,
+        line: usize,
+        bytes: usize,
+        limit: usize,
+    },
+    #[error("{}:{line}: byte {byte} of the line (0x{value:02X}) is not UTF-8 text; maxillo reads decks as UTF-8 and accepts other bytes only in ** comment lines", file.display())]
+    Encoding {
+        file: PathBuf,
+        line: usize,
+        /// 1-based position of the first offending byte in the (trimmed) line.
+        byte: usize,
+        value: u8,
+    },
+    /// A deck without elements: there is no model to solve.
+    #[error("{}: the deck defines no elements ({nodes} nodes): expected *NODE and *ELEMENT data", file.display())]
+    EmptyModel { file: PathBuf, nodes: usize },
+}
+
+/// Why a file named by the deck is refused before it is read.
+#[derive(Clone, Debug, PartialEq, Eq, Error)]
+pub enum Refusal {
+    #[error("it is {kind}; maxillo reads only regular files")]
+    NotRegular { kind: &'static str },
+    #[error("the deck and its included files hold {bytes} bytes, more than the limit of {limit} bytes (2 GiB)")]
+    TooLarge { bytes: u64, limit: u64 },
+    #[error(
+        "safe mode: absolute include paths are refused (give a path relative to the deck's folder)"
+    )]
+    Absolute,
+    #[error("safe mode: the file lies outside the deck's folder (after following .. and symbolic links)")]
+    OutsideFolder,
+    #[error("the file is already being read: includes nested in a cycle")]
+    Cycle,
+    #[error("includes nested more than {limit} deep")]
+    TooDeep { limit: usize },
+}
+
+/// Tokens longer than this are cut in messages.
+pub const MAX_ECHO_CHARS: usize = 80;
+
+/// `s` cut to [`MAX_ECHO_CHARS`] characters, with an ellipsis when cut.
+pub(crate) fn clip(s: &str) -> String {
+    match s.char_indices().nth(MAX_ECHO_CHARS) {
+        None => s.to_string(),
+        Some((at, _)) => format!("{}...", &s[..at]),
+    }
+}
+
+fn clip_in_place(s: &mut String) {
+    if s.chars().nth(MAX_ECHO_CHARS).is_some() {
+        *s = clip(s);
+    }
 }
 
 fn note_suffix(note: &str) -> String {
@@ -174,14 +240,65 @@ impl DeckError {
             | DeckError::Material { file, .. }
             | DeckError::Invalid { file, .. }
             | DeckError::MissingSection { file, .. }
-            | DeckError::UnterminatedStep { file, .. } => file,
+            | DeckError::UnterminatedStep { file, .. }
+            | DeckError::BadDeckFile { file, .. }
+            | DeckError::BadInclude { file, .. }
+            | DeckError::LineTooLong { file, .. }
+            | DeckError::Encoding { file, .. }
+            | DeckError::EmptyModel { file, .. } => file,
         }
+    }
+
+    /// The same error with every token taken from the deck (values, names, keywords,
+    /// include paths) cut at [`MAX_ECHO_CHARS`] characters, so that a message never
+    /// echoes more of a file than the offending token's start.
+    pub fn clipped(mut self) -> Self {
+        match &mut self {
+            DeckError::Unsupported { keyword, note, .. } => {
+                clip_in_place(keyword);
+                clip_in_place(note);
+            }
+            DeckError::Misplaced { keyword, .. }
+            | DeckError::MissingParameter { keyword, .. }
+            | DeckError::MissingData { keyword, .. } => clip_in_place(keyword),
+            DeckError::BadParameter {
+                keyword,
+                parameter,
+                value,
+                ..
+            } => {
+                clip_in_place(keyword);
+                clip_in_place(parameter);
+                clip_in_place(value);
+            }
+            DeckError::BadField { value, .. } => clip_in_place(value),
+            DeckError::FieldCount { expected, .. } => clip_in_place(expected),
+            DeckError::UnknownElementType { name, .. } => clip_in_place(name),
+            DeckError::NodeCount { kind, .. } => clip_in_place(kind),
+            DeckError::Duplicate { label, first, .. } => {
+                clip_in_place(label);
+                clip_in_place(first);
+            }
+            DeckError::Undefined { name, .. } => clip_in_place(name),
+            DeckError::Invalid { what, .. } => clip_in_place(what),
+            DeckError::MissingInclude { include, .. } | DeckError::BadInclude { include, .. } => {
+                let mut s = include.to_string_lossy().into_owned();
+                if s.chars().nth(MAX_ECHO_CHARS).is_some() {
+                    clip_in_place(&mut s);
+                    *include = PathBuf::from(s);
+                }
+            }
+            _ => {}
+        }
+        self
     }
 
     /// The 1-based line the error points at (`None` when the file itself cannot be read).
     pub fn line(&self) -> Option<usize> {
         match self {
-            DeckError::Io { .. } => None,
+            DeckError::Io { .. } | DeckError::BadDeckFile { .. } | DeckError::EmptyModel { .. } => {
+                None
+            }
             DeckError::MissingInclude { line, .. }
             | DeckError::Unsupported { line, .. }
             | DeckError::Misplaced { line, .. }
@@ -198,7 +315,10 @@ impl DeckError {
             | DeckError::Material { line, .. }
             | DeckError::Invalid { line, .. }
             | DeckError::MissingSection { line, .. }
-            | DeckError::UnterminatedStep { line, .. } => Some(*line),
+            | DeckError::UnterminatedStep { line, .. }
+            | DeckError::BadInclude { line, .. }
+            | DeckError::LineTooLong { line, .. }
+            | DeckError::Encoding { line, .. } => Some(*line),
         }
     }
 }

@@ -5,17 +5,17 @@
 //! use [`Scope::MaterialOption`] and find their material in `Builder::current_material`,
 //! procedures (`*DYNAMIC`) use [`Scope::History`] and set `StepState::procedure`.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashSet};
 
 use maxillo_fem::element::faces::face_count;
 use maxillo_fem::element::ElementType;
 use maxillo_fem::material::hyperelastic::{HyperelasticLaw, MooneyRivlin, NeoHooke};
 use maxillo_fem::material::{LinearElastic, Material, Orientation, Rayleigh};
-use maxillo_fem::model::{Controls, Dynamic, Incrementation, Procedure};
+use maxillo_fem::model::{Controls, Dynamic, Incrementation, Procedure, DEFAULT_MAX_INCREMENTS};
 
 use super::build::{
-    active_dofs, rotate, Builder, Distribution, Member, OrientationDef, PendingBoundary,
-    PendingElement, Renewed, SectionDef, StepState, Target,
+    active_dofs, rotate, Builder, Distribution, OrientationDef, PendingBoundary, PendingElement,
+    Renewed, SectionDef, SetDef, StepState, Target,
 };
 use super::error::DeckError;
 use super::lines::{parse_f64, parse_label, Block, DataLine, Loc};
@@ -175,7 +175,7 @@ fn node(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
             b.node_sets
                 .entry(name.clone())
                 .or_default()
-                .push(Member::Label(label, line.loc.clone()));
+                .add(label, &line.loc);
         }
     }
     Ok(())
@@ -244,7 +244,7 @@ fn element(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
             b.element_sets
                 .entry(name.clone())
                 .or_default()
-                .push(Member::Label(label, first.loc.clone()));
+                .add(label, &first.loc);
         }
     }
     Ok(())
@@ -255,32 +255,37 @@ fn nset(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
     if block.value("ELSET").is_some() {
         return Err(block.unsupported("ELSET= (list the nodes)"));
     }
-    let members = set_members(block, &b.node_sets, &name, "node set")?;
-    b.node_sets.entry(name).or_default().extend(members);
-    Ok(())
+    let mut set = b.node_sets.remove(&name).unwrap_or_default();
+    let result = set_members(block, &b.node_sets, &name, &mut set, "node set");
+    b.node_sets.insert(name, set);
+    result
 }
 
 fn elset(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
     let name = block.require_name("ELSET")?;
-    let members = set_members(block, &b.element_sets, &name, "element set")?;
-    b.element_sets.entry(name).or_default().extend(members);
-    Ok(())
+    let mut set = b.element_sets.remove(&name).unwrap_or_default();
+    let result = set_members(block, &b.element_sets, &name, &mut set, "element set");
+    b.element_sets.insert(name, set);
+    result
 }
 
-/// The data lines of `*NSET`/`*ELSET`: labels and names of other sets, or `GENERATE` ranges.
+/// Adds the data lines of `*NSET`/`*ELSET` to `out` (the set being defined, taken out of
+/// `sets`): labels and names of other sets (each named set added once per block, as a
+/// union), or `GENERATE` ranges.
 fn set_members(
     block: &Block,
-    sets: &BTreeMap<String, Vec<Member>>,
+    sets: &BTreeMap<String, SetDef>,
     this: &str,
+    out: &mut SetDef,
     what: &'static str,
-) -> Result<Vec<Member>, DeckError> {
+) -> Result<(), DeckError> {
     let generate = block.flag("GENERATE");
     let data = if generate {
         block.require_data("lines: first label, last label, increment")?
     } else {
         block.require_data("lines of labels or set names")?
     };
-    let mut out = Vec::new();
+    let mut named: HashSet<String> = HashSet::new();
     for line in data {
         if generate {
             if line.fields.len() > 3 {
@@ -295,7 +300,7 @@ fn set_members(
             if last < first {
                 return Err(line.bad_field(1, "a last label not below the first"));
             }
-            out.push(Member::Range { first, last, step });
+            out.ranges.insert((first, last, step));
             continue;
         }
         for (k, field) in line.fields.iter().enumerate() {
@@ -303,15 +308,18 @@ fn set_members(
                 continue;
             }
             match Target::parse(field) {
-                Target::Label(l) => out.push(Member::Label(l, line.loc.clone())),
+                Target::Label(l) => out.add(l, &line.loc),
                 Target::Set(_)
                     if field.starts_with(|c: char| c.is_ascii_digit() || "+-.".contains(c)) =>
                 {
                     return Err(line.bad_field(k, "a label (a positive integer) or a set name"));
                 }
-                Target::Set(name) if name == this => {}
+                Target::Set(name) if name == this || named.contains(&name) => {}
                 Target::Set(name) => match sets.get(&name) {
-                    Some(members) => out.extend(members.iter().cloned()),
+                    Some(members) => {
+                        out.union(members);
+                        named.insert(name);
+                    }
                     None => {
                         return Err(DeckError::Undefined {
                             file: line.loc.path(),
@@ -324,7 +332,7 @@ fn set_members(
             }
         }
     }
-    Ok(out)
+    Ok(())
 }
 
 fn material(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
@@ -943,11 +951,12 @@ fn step(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
         Some(v) if v.eq_ignore_ascii_case("NO") => false,
         Some(v) => return Err(block.bad_param("NLGEOM", v, "YES or NO")),
     };
-    if let Some(inc) = block.value("INC") {
-        if parse_label(inc).is_none() {
-            return Err(block.bad_param("INC", inc, "a positive integer"));
-        }
-    }
+    let max_increments = match block.value("INC") {
+        None => DEFAULT_MAX_INCREMENTS,
+        Some(inc) => parse_label(inc)
+            .and_then(|n| usize::try_from(n).ok())
+            .ok_or_else(|| block.bad_param("INC", inc, "a positive integer"))?,
+    };
     let name = block
         .value("NAME")
         .filter(|n| !n.is_empty())
@@ -961,6 +970,7 @@ fn step(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
         loads: b.carried.clone(),
         renewed: Renewed::default(),
         controls: b.controls,
+        max_increments,
     });
     Ok(())
 }

@@ -1,15 +1,12 @@
-//! From text to keyword blocks: comments and blank lines dropped, `*INCLUDE` expanded,
-//! keyword lines split into a keyword and its parameters, data lines into fields.
+//! From significant lines (see `source.rs`, which reads files and expands `*INCLUDE`) to
+//! keyword blocks: keyword lines split into a keyword and its parameters, data lines into
+//! fields.
 
 use std::cell::Cell;
-use std::fs;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 
 use super::error::DeckError;
-
-/// Includes nested deeper than this are taken for a cycle.
-const MAX_INCLUDE_DEPTH: usize = 16;
 
 /// Where a line came from: index into the deck's file list, the path, the 1-based line.
 #[derive(Clone, Debug)]
@@ -39,104 +36,9 @@ pub(crate) struct RawLine {
 }
 
 impl RawLine {
-    fn is_keyword(&self) -> bool {
+    pub(crate) fn is_keyword(&self) -> bool {
         self.text.starts_with('*')
     }
-}
-
-/// Reads `text` (the content of `path`) and every file it includes, in order.
-///
-/// # Errors
-/// [`DeckError::MissingInclude`] for an include that cannot be read, [`DeckError::Invalid`]
-/// for includes nested too deep, [`DeckError::MissingParameter`] for `*INCLUDE` without
-/// `INPUT=`.
-pub(crate) fn expand(
-    path: &Path,
-    text: &str,
-    files: &mut Vec<PathBuf>,
-) -> Result<Vec<RawLine>, DeckError> {
-    let mut out = Vec::new();
-    expand_into(path, text, files, 0, &mut out)?;
-    Ok(out)
-}
-
-fn expand_into(
-    path: &Path,
-    text: &str,
-    files: &mut Vec<PathBuf>,
-    depth: usize,
-    out: &mut Vec<RawLine>,
-) -> Result<(), DeckError> {
-    let file_index = files.len();
-    files.push(path.to_path_buf());
-    let file: Rc<Path> = Rc::from(path);
-    for (n, raw) in text.lines().enumerate() {
-        let trimmed = raw.trim();
-        if trimmed.is_empty() || trimmed.starts_with("**") {
-            continue;
-        }
-        let loc = Loc {
-            file_index,
-            file: file.clone(),
-            line: n + 1,
-        };
-        let line = RawLine {
-            loc,
-            text: trimmed.to_string(),
-        };
-        if line.is_keyword() {
-            let (keyword, params) = split_keyword(&line.text);
-            if keyword == "INCLUDE" {
-                include(&line, &params, files, depth, out)?;
-                continue;
-            }
-        }
-        out.push(line);
-    }
-    Ok(())
-}
-
-fn include(
-    line: &RawLine,
-    params: &[Param],
-    files: &mut Vec<PathBuf>,
-    depth: usize,
-    out: &mut Vec<RawLine>,
-) -> Result<(), DeckError> {
-    let loc = &line.loc;
-    let input = params
-        .iter()
-        .find(|p| p.key == "INPUT")
-        .and_then(|p| p.value.clone())
-        .filter(|v| !v.is_empty())
-        .ok_or_else(|| DeckError::MissingParameter {
-            file: loc.path(),
-            line: loc.line,
-            keyword: "*INCLUDE".into(),
-            parameter: "INPUT",
-        })?;
-    if depth >= MAX_INCLUDE_DEPTH {
-        return Err(DeckError::Invalid {
-            file: loc.path(),
-            line: loc.line,
-            what: format!("*INCLUDE, INPUT={input}"),
-            expected: format!(
-                "includes nested at most {MAX_INCLUDE_DEPTH} deep (does a file include itself?)"
-            ),
-        });
-    }
-    let target = loc
-        .file
-        .parent()
-        .map_or_else(|| PathBuf::from(&input), |dir| dir.join(&input));
-    let bytes = fs::read(&target).map_err(|source| DeckError::MissingInclude {
-        file: loc.path(),
-        line: loc.line,
-        include: target.clone(),
-        source,
-    })?;
-    let text = String::from_utf8_lossy(&bytes);
-    expand_into(&target, &text, files, depth + 1, out)
 }
 
 /// A keyword parameter: `KEY=VALUE` or a bare `FLAG` (value `None`). Keys are upper case.
@@ -148,7 +50,7 @@ pub(crate) struct Param {
 }
 
 /// Splits `*KEY WORD, A=1, FLAG` into `("KEY WORD", [A=1, FLAG])`.
-fn split_keyword(text: &str) -> (String, Vec<Param>) {
+pub(crate) fn split_keyword(text: &str) -> (String, Vec<Param>) {
     let body = text.trim_start_matches('*');
     let mut parts = body.split(',');
     let keyword = normalize(parts.next().unwrap_or(""));

@@ -17,13 +17,15 @@ mod build;
 mod error;
 mod keywords;
 mod lines;
+mod source;
 pub mod write;
 
 use std::path::{Path, PathBuf};
 
 use maxillo_fem::model::Model;
 
-pub use error::DeckError;
+pub use error::{DeckError, Refusal, MAX_ECHO_CHARS};
+pub use source::{ReadOptions, MAX_DECK_BYTES, MAX_INCLUDE_DEPTH, MAX_LINE_BYTES};
 
 /// A deck read into an engine model.
 #[derive(Clone, Debug)]
@@ -46,28 +48,52 @@ impl Deck {
     }
 }
 
-/// Reads the deck at `path`; `*INCLUDE` paths are relative to the including file.
+/// Reads the deck at `path`; `*INCLUDE` paths are relative to the including file. Same as
+/// [`read_with`] with the default (not safe) [`ReadOptions`].
 ///
 /// # Errors
-/// [`DeckError`] naming the file and line for anything that cannot be read, is malformed,
-/// refers to something undefined, or is not supported.
+/// As [`read_with`].
 pub fn read(path: &Path) -> Result<Deck, DeckError> {
-    let bytes = std::fs::read(path).map_err(|source| DeckError::Io {
-        file: path.to_path_buf(),
-        source,
-    })?;
-    parse_str(&String::from_utf8_lossy(&bytes), path)
+    read_with(path, &ReadOptions::default())
+}
+
+/// Reads the deck at `path` with `options`.
+///
+/// The deck and its included files must be regular files, together at most
+/// [`MAX_DECK_BYTES`] (2 GiB), with lines of at most [`MAX_LINE_BYTES`] (1 MiB), in UTF-8
+/// (other bytes only in `**` comments); lines may end in LF, CRLF or CR.
+///
+/// # Errors
+/// [`DeckError`] naming the file and line for anything that cannot be read, is refused, is
+/// malformed, refers to something undefined, or is not supported. Tokens from the deck are
+/// cut at [`MAX_ECHO_CHARS`] characters in the message.
+pub fn read_with(path: &Path, options: &ReadOptions) -> Result<Deck, DeckError> {
+    let bytes = source::read_deck_file(path)?;
+    parse_bytes(&bytes, path, options)
 }
 
 /// Parses deck text; `name` is used in messages and as the base for relative `*INCLUDE`s.
 ///
 /// # Errors
-/// As [`read`].
+/// As [`read_with`].
 pub fn parse_str(text: &str, name: impl AsRef<Path>) -> Result<Deck, DeckError> {
-    let mut files = Vec::new();
-    let raw = lines::expand(name.as_ref(), text, &mut files)?;
+    parse_bytes(text.as_bytes(), name.as_ref(), &ReadOptions::default())
+}
+
+/// Parses the bytes of a deck named `name` with `options`.
+///
+/// # Errors
+/// As [`read_with`].
+pub fn parse_bytes(bytes: &[u8], name: &Path, options: &ReadOptions) -> Result<Deck, DeckError> {
+    parse_inner(bytes, name, options).map_err(DeckError::clipped)
+}
+
+fn parse_inner(bytes: &[u8], name: &Path, options: &ReadOptions) -> Result<Deck, DeckError> {
+    let mut reader = source::Reader::new(name, options);
+    reader.expand(name, bytes, 0)?;
+    let source::Reader { files, lines, .. } = reader;
     let mut builder = build::Builder::default();
-    for block in lines::Blocks::new(raw) {
+    for block in lines::Blocks::new(lines) {
         keywords::dispatch(&mut builder, &block?)?;
     }
     builder.finish(files)

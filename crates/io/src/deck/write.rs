@@ -4,7 +4,8 @@
 //! Elements are grouped by type; every element set and node set of the model is written;
 //! elements sharing a material, orientation and thickness get one `*SOLID SECTION` (and
 //! one `*ORIENTATION`) each; each step is written with its complete boundary conditions
-//! and loads (`OP=NEW`), and a `*NODE PRINT` of the displacements.
+//! and loads (`OP=NEW`), its `NAME=`, `NLGEOM`, `INC=` and `*CONTROLS`, and a
+//! `*NODE PRINT` of the displacements.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -14,7 +15,7 @@ use std::path::Path;
 use maxillo_fem::element::ElementType;
 use maxillo_fem::material::hyperelastic::HyperelasticLaw;
 use maxillo_fem::material::LinearElastic;
-use maxillo_fem::model::{Model, Procedure};
+use maxillo_fem::model::{Controls, Model, Procedure};
 use thiserror::Error;
 
 use crate::atomic;
@@ -192,8 +193,19 @@ pub fn to_string(model: &Model, options: &WriteOptions) -> Result<String, WriteE
         }
     }
     write_sections(&mut out, model);
+    let mut controls = Controls::default();
     for step in &model.steps {
-        let _ = writeln!(out, "*STEP{}", if step.nlgeom { ", NLGEOM" } else { "" });
+        let mut head = String::from("*STEP");
+        if !step.name.is_empty() && !step.name.contains([',', '=', '\n', '\r', '*']) {
+            let _ = write!(head, ", NAME={}", step.name.trim());
+        }
+        if step.nlgeom {
+            head.push_str(", NLGEOM");
+        }
+        if let Some(n) = step.max_increments {
+            let _ = write!(head, ", INC={n}");
+        }
+        let _ = writeln!(out, "{head}");
         match &step.procedure {
             Procedure::Static(inc) => {
                 let _ = writeln!(out, "*STATIC{}", if inc.direct { ", DIRECT" } else { "" });
@@ -222,6 +234,10 @@ pub fn to_string(model: &Model, options: &WriteOptions) -> Result<String, WriteE
                     num(d.maximum)
                 );
             }
+        }
+        if step.controls != controls {
+            write_controls(&mut out, &step.controls);
+            controls = step.controls;
         }
         if !step.prescribed.is_empty() {
             let _ = writeln!(out, "*BOUNDARY, OP=NEW");
@@ -275,6 +291,51 @@ pub fn to_string(model: &Model, options: &WriteOptions) -> Result<String, WriteE
         let _ = writeln!(out, "*NODE PRINT, NSET=NALL\nU\n*END STEP");
     }
     Ok(out)
+}
+
+/// `*CONTROLS` that turn the defaults into `c`: a reset, then each group that differs.
+fn write_controls(out: &mut String, c: &Controls) {
+    let d = Controls::default();
+    let _ = writeln!(out, "*CONTROLS, RESET");
+    if (c.residual, c.correction, c.initial_flux, c.zero_flux)
+        != (d.residual, d.correction, d.initial_flux, d.zero_flux)
+    {
+        let _ = writeln!(
+            out,
+            "*CONTROLS, PARAMETERS=FIELD\n{}, {}, {}, , , {}",
+            num(c.residual),
+            num(c.correction),
+            num(c.initial_flux),
+            num(c.zero_flux)
+        );
+    }
+    let counts = (
+        c.divergence_check,
+        c.rate_check,
+        c.max_iterations,
+        c.increase_below,
+    );
+    let default_counts = (
+        d.divergence_check,
+        d.rate_check,
+        d.max_iterations,
+        d.increase_below,
+    );
+    if counts != default_counts || (c.cutback, c.growth) != (d.cutback, d.growth) {
+        let _ = writeln!(
+            out,
+            "*CONTROLS, PARAMETERS=TIME INCREMENTATION\n{}, {}, , {}, , {}\n{}, , , , , , {}",
+            c.divergence_check,
+            c.rate_check,
+            c.max_iterations,
+            c.increase_below,
+            num(c.cutback),
+            num(c.growth)
+        );
+    }
+    if !c.line_search {
+        let _ = writeln!(out, "*CONTROLS, PARAMETERS=LINE SEARCH\n0");
+    }
 }
 
 fn join(v: &[f64]) -> String {
