@@ -373,12 +373,31 @@ fn write_sections(out: &mut String, model: &Model) {
         groups[g].3.push(e);
     }
     let plane = model.mesh.dim() == 2;
+    // A group whose elements form one of the model's sets uses that set (written above, or
+    // as EALL by *ELEMENT); others get a new SECTION_n set, named apart from the model's.
+    let all = model.mesh.elements.len();
+    let existing: BTreeMap<&[usize], &str> = model
+        .element_sets
+        .iter()
+        .filter(|(name, m)| name.as_str() != "EALL" || m.len() == all)
+        .map(|(name, m)| (m.as_slice(), name.as_str()))
+        .collect();
+    let mut next = 0;
     for (k, (material, axes, thickness, elements)) in groups.iter().enumerate() {
-        let _ = writeln!(out, "*ELSET, ELSET=SECTION_{}", k + 1);
-        labels_block(out, elements.iter().map(|&e| model.mesh.elements[e].label));
+        let elset = match existing.get(elements.as_slice()) {
+            Some(name) => name.to_string(),
+            None => loop {
+                next += 1;
+                let name = format!("SECTION_{next}");
+                if !model.element_sets.contains_key(&name) {
+                    let _ = writeln!(out, "*ELSET, ELSET={name}");
+                    labels_block(out, elements.iter().map(|&e| model.mesh.elements[e].label));
+                    break name;
+                }
+            },
+        };
         let mut line = format!(
-            "*SOLID SECTION, ELSET=SECTION_{}, MATERIAL={}",
-            k + 1,
+            "*SOLID SECTION, ELSET={elset}, MATERIAL={}",
             model.materials[*material].name
         );
         if let Some(a) = axes {
