@@ -274,6 +274,38 @@ fn non_finite(step: &Step, what: String) -> SolveError {
     }
 }
 
+/// Checks that the work of the loads and reactions on the displacements (twice the strain
+/// energy) is finite: when it overflows, so do the strains and stresses derived from `u`,
+/// even where `u` itself is still a finite number.
+///
+/// # Errors
+/// [`SolveError::NonFinite`] naming the step's largest load.
+pub fn check_work(
+    model: &Model,
+    step: &Step,
+    f_ext: &[f64],
+    reactions: &[f64],
+    u: &[f64],
+) -> Result<(), SolveError> {
+    let work: f64 = u
+        .iter()
+        .zip(f_ext.iter().zip(reactions))
+        .map(|(x, (f, r))| x * (f + r))
+        .sum();
+    if work.is_finite() {
+        return Ok(());
+    }
+    let mut err = check_finite(model, step, f_ext, "", &[f64::NAN]).err();
+    if let Some(SolveError::NonFinite { what, .. }) = &mut err {
+        *what = "the strain energy (the work of the loads on the displacements)".into();
+    }
+    Err(err.unwrap_or(SolveError::NonFinite {
+        step: step.name.clone(),
+        what: "the strain energy".into(),
+        hint: String::new(),
+    }))
+}
+
 /// Checks that a result vector (full dof vector, `what` says which) holds finite numbers.
 ///
 /// # Errors
@@ -458,6 +490,7 @@ pub fn solve_static(
     check_finite(model, step, &f_ext, "the displacement", &u)?;
     let reactions = reactions(model, &dofs, &u, &f_ext)?;
     check_finite(model, step, &f_ext, "the reaction force", &reactions)?;
+    check_work(model, step, &f_ext, &reactions, &u)?;
     let t_recover = t.elapsed().as_secs_f64();
     Ok(StaticSolution {
         dpn,
