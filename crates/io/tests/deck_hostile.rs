@@ -410,17 +410,22 @@ fn tiny_increments_stop_at_the_increment_limit() {
 #[test]
 fn overflowing_loads_are_errors_not_answers() {
     for (load, names) in [
-        ("*CLOAD\nTOP, 3, 1e308\n7, 3, 1e308", "node 7"),
-        ("*CLOAD\nTOP, 3, 1e200", "the displacement of node"),
-        ("*DLOAD\n1, P2, 1e308", "P2) on element 1"),
-        ("*DLOAD\nEALL, GRAV, 1e308, 0, 0, -1", "GRAV"),
+        (
+            "*CLOAD\nTOP, 3, 1e308\n7, 3, 1e308",
+            "1.000e308 on node 5, dof 3",
+        ),
+        ("*CLOAD\nTOP, 3, 1e200", "1.000e200"),
+        ("*DLOAD\n1, P2, 1e308", "2.500e307"),
+        ("*DLOAD\nEALL, GRAV, 1e308, 0, 0, -1", "1.250e298"),
         ("*DLOAD\nEALL, GRAV, 1e300, 0, 0, -1", ""),
     ] {
         let d = parse_str(&linear_cube(load), "deck.inp").unwrap();
         let step = &d.model.steps[0];
         match solve_static(&d.model, step, &Options::default()) {
             Err(e @ SolveError::NonFinite { .. }) => {
-                assert!(e.to_string().contains(names), "{load}: {e}")
+                let msg = e.to_string();
+                assert!(msg.contains(names), "{load}: {e}");
+                assert!(msg.contains("step Step-1"), "{load}: {e}");
             }
             Err(e) => panic!("{load}: unexpected error {e}"),
             Ok(s) => assert!(

@@ -261,10 +261,7 @@ fn mutate(rng: &mut Rng, class: &str, text: &[u8]) -> Vec<u8> {
             out.splice(at..at, bad[rng.below(bad.len())].iter().copied());
         }
         _ => {
-            let line = format!(
-                "*INCLUDE, INPUT={}\n",
-                INCLUDES[rng.below(INCLUDES.len())]
-            );
+            let line = format!("*INCLUDE, INPUT={}\n", INCLUDES[rng.below(INCLUDES.len())]);
             out.splice(a..a, line.bytes());
         }
     }
