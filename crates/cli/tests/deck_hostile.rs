@@ -130,11 +130,7 @@ fn safe_mode_and_device_includes() {
     assert_eq!(o.status.code(), Some(0), "{o:?}");
     let o = solve(&path, &out.with_extension("safe"), &["--safe"]);
     failure(&o, &["safe mode", "deck.inp:"]);
-    std::fs::write(
-        &path,
-        deck("*STEP", "*STATIC\n*INCLUDE, INPUT=/dev/zero"),
-    )
-    .unwrap();
+    std::fs::write(&path, deck("*STEP", "*STATIC\n*INCLUDE, INPUT=/dev/zero")).unwrap();
     let t = Instant::now();
     let o = solve(&path, &out.with_extension("zero"), &[]);
     failure(&o, &["character device"]);

@@ -314,9 +314,9 @@ pub fn solve_dynamic(
                         t + dt
                     )
                 };
-                linear::check_finite(model, step, &f_ext, &after("displacement"), &trial)?;
-                linear::check_finite(model, step, &f_ext, &after("velocity"), &v_new)?;
-                linear::check_finite(model, step, &f_ext, &after("acceleration"), &a_new)?;
+                super::finite::check_finite(model, step, &f_ext, &after("displacement"), &trial)?;
+                super::finite::check_finite(model, step, &f_ext, &after("velocity"), &v_new)?;
+                super::finite::check_finite(model, step, &f_ext, &after("acceleration"), &a_new)?;
                 for g in 0..ndof {
                     let du = trial[g] - u[g];
                     internal += 0.5 * (f_int_n[g] + f_int_new[g]) * du;

@@ -1,6 +1,7 @@
 //! Solvers: orderings, sparse Cholesky, rigid-body checks, the linear static driver.
 
 pub mod dynamic;
+pub mod finite;
 pub mod linear;
 pub mod newton;
 pub mod ordering;

@@ -782,7 +782,7 @@ pub fn solve_static_nonlinear(
                     increments.len() + 1,
                     t + dt
                 );
-                linear::check_finite(model, step, &f_s, &what, &trial_u)?;
+                super::finite::check_finite(model, step, &f_s, &what, &trial_u)?;
                 t += dt;
                 u = trial_u;
                 f_ext = f_s;

@@ -66,8 +66,17 @@ fn labels_block(out: &mut String, labels: impl Iterator<Item = u64>) {
 /// # Errors
 /// [`WriteError::Unsupported`] for a material law that has no deck form (the muscle law).
 pub fn to_string(model: &Model, options: &WriteOptions) -> Result<String, WriteError> {
-    let mesh = &model.mesh;
     let mut out = String::new();
+    write_mesh(&mut out, model, options);
+    write_materials(&mut out, model)?;
+    write_sections(&mut out, model);
+    write_steps(&mut out, model);
+    Ok(out)
+}
+
+/// Heading, nodes, elements grouped by type, and the model's sets.
+fn write_mesh(out: &mut String, model: &Model, options: &WriteOptions) {
+    let mesh = &model.mesh;
     let _ = writeln!(out, "*HEADING");
     let heading = if model.heading.is_empty() {
         "written by maxillo"
@@ -111,15 +120,19 @@ pub fn to_string(model: &Model, options: &WriteOptions) -> Result<String, WriteE
             continue;
         }
         let _ = writeln!(out, "*NSET, NSET={name}");
-        labels_block(&mut out, nodes.iter().map(|&n| mesh.node_labels[n]));
+        labels_block(out, nodes.iter().map(|&n| mesh.node_labels[n]));
     }
     for (name, elements) in &model.element_sets {
         if name == "EALL" {
             continue;
         }
         let _ = writeln!(out, "*ELSET, ELSET={name}");
-        labels_block(&mut out, elements.iter().map(|&e| mesh.elements[e].label));
+        labels_block(out, elements.iter().map(|&e| mesh.elements[e].label));
     }
+}
+
+/// `*MATERIAL` with its options.
+fn write_materials(out: &mut String, model: &Model) -> Result<(), WriteError> {
     for mat in &model.materials {
         let _ = writeln!(out, "*MATERIAL, NAME={}", mat.name);
         if let Some(law) = &mat.elastic {
@@ -192,7 +205,12 @@ pub fn to_string(model: &Model, options: &WriteOptions) -> Result<String, WriteE
             );
         }
     }
-    write_sections(&mut out, model);
+    Ok(())
+}
+
+/// Each step with its procedure, controls, complete boundary conditions and loads.
+fn write_steps(out: &mut String, model: &Model) {
+    let mesh = &model.mesh;
     let mut controls = Controls::default();
     for step in &model.steps {
         let mut head = String::from("*STEP");
@@ -236,7 +254,7 @@ pub fn to_string(model: &Model, options: &WriteOptions) -> Result<String, WriteE
             }
         }
         if step.controls != controls {
-            write_controls(&mut out, &step.controls);
+            write_controls(out, &step.controls);
             controls = step.controls;
         }
         if !step.prescribed.is_empty() {
@@ -290,7 +308,6 @@ pub fn to_string(model: &Model, options: &WriteOptions) -> Result<String, WriteE
         }
         let _ = writeln!(out, "*NODE PRINT, NSET=NALL\nU\n*END STEP");
     }
-    Ok(out)
 }
 
 /// `*CONTROLS` that turn the defaults into `c`: a reset, then each group that differs.
