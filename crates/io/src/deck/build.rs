@@ -211,7 +211,7 @@ fn range_members(first: u64, last: u64, step: u64, index: &HashMap<u64, usize>) 
     } else {
         index
             .iter()
-            .filter(|(&l, _)| l >= first && l <= last && (l - first) % step == 0)
+            .filter(|(&l, _)| l >= first && l <= last && (l - first).is_multiple_of(step))
             .map(|(_, &i)| i)
             .collect()
     }
