@@ -228,6 +228,10 @@ fn messages_echo_at_most_80_characters_of_a_token() {
     let text = format!("{long}, 1\n{}", linear_cube(""));
     let msg = parse_str(&text, "deck.inp").unwrap_err().to_string();
     assert!(msg.len() < 300, "{msg:.400}");
+    // Ignored parameters are listed cut too.
+    let text = linear_cube("").replace("*STATIC", &format!("*STATIC, {long}=1"));
+    let d = parse_str(&text, "deck.inp").unwrap();
+    assert!(d.ignored.iter().all(|i| i.len() < 200), "{:?}", d.ignored);
 }
 
 #[test]

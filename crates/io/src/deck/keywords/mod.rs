@@ -13,7 +13,7 @@ mod section;
 mod step;
 
 use super::build::{Builder, Target};
-use super::error::DeckError;
+use super::error::{clip, DeckError};
 use super::lines::{Block, DataLine};
 
 /// Where a keyword may appear.
@@ -112,9 +112,10 @@ pub(crate) fn dispatch(b: &mut Builder, block: &Block) -> Result<(), DeckError> 
     handler(b, block)?;
     for p in block.unused_params() {
         b.ignored.push(format!(
-            "{}: {}: parameter {p} ignored",
+            "{}: {}: parameter {} ignored",
             block.loc,
-            block.name()
+            block.name(),
+            clip(&p)
         ));
     }
     Ok(())
