@@ -9,7 +9,13 @@
 //! Keywords that do not change the answer (output requests) are accepted and listed in
 //! [`Deck::ignored`]; any other keyword maxillo does not implement is an error, so a deck
 //! never silently gives a different answer than CalculiX. Each keyword is one function in
-//! `keywords.rs`, registered in its `KEYWORDS` table.
+//! `keywords/` (by kind: model, material, section, loads, step), registered in its
+//! `KEYWORDS` table.
+//!
+//! Reading is bounded (`source.rs`): only regular files, at most [`MAX_DECK_BYTES`] in all,
+//! lines of at most [`MAX_LINE_BYTES`], LF, CRLF or CR line endings, UTF-8 outside `**`
+//! comments, include cycles refused; [`ReadOptions::safe`] keeps `*INCLUDE` inside the
+//! deck's folder. Sets are unions of unique members, so nested sets cannot multiply.
 //!
 //! [`Step`]: maxillo_fem::model::Step
 
