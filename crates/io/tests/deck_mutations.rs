@@ -157,6 +157,8 @@ const INCLUDES: &[&str] = &[
     "loop.inp",
     "pipe",
     "/",
+    "empty.inp",
+    "sub/empty.inp",
 ];
 
 fn line_spans(bytes: &[u8]) -> Vec<(usize, usize)> {
@@ -354,6 +356,8 @@ fn mutated_decks_read_or_fail_cleanly() {
     let dir = work.path();
     std::fs::create_dir(dir.join("sub")).unwrap();
     std::fs::write(dir.join("loop.inp"), "*INCLUDE, INPUT=main.inp\n").unwrap();
+    std::fs::write(dir.join("empty.inp"), "** nothing\n").unwrap();
+    std::fs::write(dir.join("sub/empty.inp"), "").unwrap();
     let _ = std::process::Command::new("mkfifo")
         .arg(dir.join("pipe"))
         .status();

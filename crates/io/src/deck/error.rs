@@ -180,7 +180,7 @@ pub enum DeckError {
 pub enum Refusal {
     #[error("it is {kind}; maxillo reads only regular files")]
     NotRegular { kind: &'static str },
-    #[error("the deck and its included files hold {bytes} bytes, more than the limit of {limit} bytes (2 GiB)")]
+    #[error("{bytes} bytes take the deck and its included files past the limit of {limit} bytes (2 GiB)")]
     TooLarge { bytes: u64, limit: u64 },
     #[error(
         "safe mode: absolute include paths are refused (give a path relative to the deck's folder)"
