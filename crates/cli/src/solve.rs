@@ -155,6 +155,7 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
     let t = Instant::now();
     let read_options = deck::ReadOptions {
         safe: args.guards.safe,
+        ..Default::default()
     };
     let deck = deck::read_with(&args.deck, &read_options)?;
     let t_read = t.elapsed().as_secs_f64();

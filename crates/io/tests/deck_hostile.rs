@@ -172,6 +172,25 @@ fn oversized_files_and_lines_are_refused() {
     text.insert_str(0, &format!("** {}\n", "x".repeat(deck::MAX_LINE_BYTES)));
     let e = parse_str(&text, "long.inp").unwrap_err();
     assert!(matches!(e, DeckError::LineTooLong { line: 1, .. }), "{e}");
+    // More significant lines than allowed (blank and comment lines do not count).
+    let text = format!("**\n\n{}", linear_cube("*CLOAD\nTOP, 3, -1"));
+    let few = ReadOptions {
+        max_lines: 10,
+        ..ReadOptions::default()
+    };
+    let e = parse_bytes(text.as_bytes(), Path::new("many.inp"), &few).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            DeckError::TooManyLines {
+                line: 13,
+                limit: 10,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert_eq!(deck::MAX_DECK_LINES, 50_000_000);
 }
 
 #[test]
@@ -181,7 +200,10 @@ fn safe_mode_keeps_includes_inside_the_deck_folder() {
     std::fs::create_dir_all(dir.join("parts")).unwrap();
     std::fs::write(outer.path().join("secret.inp"), "*HEADING\nsecret\n").unwrap();
     std::fs::write(dir.join("parts/mat.inp"), "** inside\n").unwrap();
-    let safe = ReadOptions { safe: true };
+    let safe = ReadOptions {
+        safe: true,
+        ..ReadOptions::default()
+    };
     // Inside the folder: fine in both modes.
     let main = write_main(&dir, "parts/mat.inp");
     read_with(&main, &safe).unwrap();

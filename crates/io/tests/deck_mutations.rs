@@ -386,6 +386,7 @@ fn mutated_decks_read_or_fail_cleanly() {
         std::fs::write(&main, &bytes).unwrap();
         let options = ReadOptions {
             safe: rng.below(4) == 0,
+            ..ReadOptions::default()
         };
         let outcome = guarded(main, options);
         let (label, failed) = match &outcome {
@@ -438,7 +439,11 @@ fn regressions_read_cleanly() {
     assert!(!files.is_empty());
     for path in files {
         for safe in [false, true] {
-            match guarded(path.clone(), ReadOptions { safe }) {
+            let options = ReadOptions {
+                safe,
+                ..ReadOptions::default()
+            };
+            match guarded(path.clone(), options) {
                 None => panic!("{}: hangs", path.display()),
                 Some(Outcome::Panic(m)) => panic!("{}: panics: {m}", path.display()),
                 Some(Outcome::NonFinite) => {

@@ -162,6 +162,12 @@ pub enum DeckError {
         bytes: usize,
         limit: usize,
     },
+    #[error("{}:{line}: the deck and its included files have more than {limit} lines (blank and ** comment lines not counted)", file.display())]
+    TooManyLines {
+        file: PathBuf,
+        line: usize,
+        limit: usize,
+    },
     #[error("{}:{line}: byte {byte} of the line (0x{value:02X}) is not UTF-8 text; maxillo reads decks as UTF-8 and accepts other bytes only in ** comment lines", file.display())]
     Encoding {
         file: PathBuf,
@@ -244,6 +250,7 @@ impl DeckError {
             | DeckError::BadDeckFile { file, .. }
             | DeckError::BadInclude { file, .. }
             | DeckError::LineTooLong { file, .. }
+            | DeckError::TooManyLines { file, .. }
             | DeckError::Encoding { file, .. }
             | DeckError::EmptyModel { file, .. } => file,
         }
@@ -318,6 +325,7 @@ impl DeckError {
             | DeckError::UnterminatedStep { line, .. }
             | DeckError::BadInclude { line, .. }
             | DeckError::LineTooLong { line, .. }
+            | DeckError::TooManyLines { line, .. }
             | DeckError::Encoding { line, .. } => Some(*line),
         }
     }

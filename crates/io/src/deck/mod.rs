@@ -31,7 +31,7 @@ use std::path::{Path, PathBuf};
 use maxillo_fem::model::Model;
 
 pub use error::{DeckError, Refusal, MAX_ECHO_CHARS};
-pub use source::{ReadOptions, MAX_DECK_BYTES, MAX_INCLUDE_DEPTH, MAX_LINE_BYTES};
+pub use source::{ReadOptions, MAX_DECK_BYTES, MAX_DECK_LINES, MAX_INCLUDE_DEPTH, MAX_LINE_BYTES};
 
 /// A deck read into an engine model.
 #[derive(Clone, Debug)]
@@ -66,7 +66,8 @@ pub fn read(path: &Path) -> Result<Deck, DeckError> {
 /// Reads the deck at `path` with `options`.
 ///
 /// The deck and its included files must be regular files, together at most
-/// [`MAX_DECK_BYTES`] (2 GiB), with lines of at most [`MAX_LINE_BYTES`] (1 MiB), in UTF-8
+/// [`MAX_DECK_BYTES`] (2 GiB) and `options.max_lines` significant lines
+/// ([`MAX_DECK_LINES`] by default), with lines of at most [`MAX_LINE_BYTES`] (1 MiB), in UTF-8
 /// (other bytes only in `**` comments); lines may end in LF, CRLF or CR.
 ///
 /// # Errors

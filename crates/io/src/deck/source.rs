@@ -2,8 +2,9 @@
 //!
 //! - Only regular files are read (checked on the metadata before opening): a directory, a
 //!   FIFO, a socket or a device (`/dev/zero`, `/dev/urandom`) is refused, never read.
-//! - The deck and its included files together hold at most [`MAX_DECK_BYTES`] (2 GiB); one
-//!   line holds at most [`MAX_LINE_BYTES`] (1 MiB).
+//! - The deck and its included files together hold at most [`MAX_DECK_BYTES`] (2 GiB) and
+//!   [`MAX_DECK_LINES`] significant lines (50 million); one line holds at most
+//!   [`MAX_LINE_BYTES`] (1 MiB).
 //! - Lines end at `\n`, `\r\n` or a lone `\r` (old Mac files).
 //! - Text is UTF-8; a `**` comment line may hold any bytes (Latin-1 comments are skipped
 //!   unread), any other line with bytes that are not UTF-8 is an error naming the line.
@@ -24,16 +25,31 @@ use super::lines::{split_keyword, Loc, Param, RawLine};
 pub const MAX_DECK_BYTES: u64 = 2 << 30;
 /// The most bytes one line may hold: 1 MiB.
 pub const MAX_LINE_BYTES: usize = 1 << 20;
+/// The most significant (not blank, not comment) lines the deck and its includes may hold
+/// together: 50 million, so that a deck of tiny lines cannot take tens of GiB of memory.
+pub const MAX_DECK_LINES: usize = 50_000_000;
 /// Includes nest at most this deep.
 pub const MAX_INCLUDE_DEPTH: usize = 16;
 
 /// How a deck is read.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ReadOptions {
     /// Safe mode, for decks from untrusted sources: `*INCLUDE` may only name files inside
     /// the deck's own folder (no absolute paths, no `..` or symbolic link leading out of it).
     /// Device files and other non-regular files are refused in every mode.
     pub safe: bool,
+    /// The most significant lines of the deck and its includes together
+    /// ([`MAX_DECK_LINES`] by default).
+    pub max_lines: usize,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        ReadOptions {
+            safe: false,
+            max_lines: MAX_DECK_LINES,
+        }
+    }
 }
 
 /// The state of one read: options, the folder safe mode confines includes to, the files
@@ -229,6 +245,13 @@ impl<'a> Reader<'a> {
                 byte: e.valid_up_to() + 1,
                 value: trimmed.get(e.valid_up_to()).copied().unwrap_or(0),
             })?;
+            if self.lines.len() >= self.options.max_lines {
+                return Err(DeckError::TooManyLines {
+                    file: loc.path(),
+                    line: number,
+                    limit: self.options.max_lines,
+                });
+            }
             let line = RawLine {
                 loc,
                 text: text.trim().to_string(),
