@@ -301,7 +301,11 @@ impl Iterator for Blocks {
             return Some(Err(DeckError::Misplaced {
                 file: first.loc.path(),
                 line: first.loc.line,
-                keyword: format!("data line {:?}", first.text),
+                // The first field only: never more of the file than the offending token.
+                keyword: format!(
+                    "data line {:?}",
+                    first.text.split(',').next().unwrap_or_default()
+                ),
                 expected: "a keyword line (starting with *) must come first",
             }));
         }
