@@ -331,6 +331,82 @@ fn nested_set_doubling_is_a_union_not_a_bomb() {
 }
 
 #[test]
+fn many_overlapping_generate_ranges_in_many_sets_stay_linear() {
+    // 20,000 nodes; set A of 2,000 overlapping GENERATE ranges; 300 sets naming A.
+    let mut text = String::from("*NODE, NSET=NALL\n");
+    for n in 1..=20_000 {
+        text += &format!("{n}, {}, {}, 0\n", n % 200, n / 200);
+    }
+    text += "*ELEMENT, TYPE=C3D4, ELSET=EALL\n1, 1, 2, 201, 402\n";
+    text += "*NSET, NSET=A, GENERATE\n";
+    for k in 1..=2000 {
+        text += &format!("{k}, 1000000000000, 1\n");
+    }
+    text += "*NSET, NSET=EVEN, GENERATE\n2, 1000000000000, 2\n4, 30000, 2\n";
+    for s in 0..300 {
+        text +=
+            &format!("*NSET, NSET=B{s}\nA, EVEN\n*NSET, NSET=B{s}, GENERATE\n{s}1, 99999999, 7\n");
+    }
+    text += "*MATERIAL, NAME=M\n*ELASTIC\n1, 0.3\n*SOLID SECTION, ELSET=EALL, MATERIAL=M\n";
+    let t = Instant::now();
+    let d = within(Duration::from_secs(60), move || {
+        parse_str(&text, "ranges.inp")
+    })
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert!(t.elapsed() < Duration::from_secs(5), "{:?}", t.elapsed());
+    let sets = &d.model.node_sets;
+    assert_eq!(sets["A"].len(), 20_000);
+    assert_eq!(sets["EVEN"].len(), 10_000);
+    assert_eq!(sets["EVEN"][0], 1);
+    assert_eq!(sets["B7"].len(), 20_000);
+    // A step that is not 1, merged with the right residue.
+    let b0 = &sets["B0"];
+    assert!(b0.windows(2).all(|w| w[0] < w[1]));
+}
+
+#[test]
+fn generate_ranges_match_a_direct_expansion() {
+    // Overlapping ranges of several steps and residues against a brute-force expansion.
+    let labels: Vec<u64> = (1..=300).map(|k| k * 3 - (k % 4)).collect();
+    let mut text = String::from("*NODE, NSET=NALL\n");
+    for &l in &labels {
+        text += &format!("{l}, {l}, 0, 0\n");
+    }
+    text += &format!(
+        "*ELEMENT, TYPE=C3D4, ELSET=EALL\n1, {}, {}, {}, {}\n",
+        labels[0], labels[1], labels[2], labels[3]
+    );
+    let ranges = [
+        (1, 50, 1),
+        (40, 90, 1),
+        (91, 120, 1),
+        (5, 400, 7),
+        (12, 60, 7),
+        (61, 700, 7),
+        (6, 900, 5),
+        (800, 2000, 13),
+        (3, 3, 1),
+    ];
+    text += "*NSET, NSET=R, GENERATE\n";
+    for (a, b, s) in ranges {
+        text += &format!("{a}, {b}, {s}\n");
+    }
+    text += "*MATERIAL, NAME=M\n*ELASTIC\n1, 0.3\n*SOLID SECTION, ELSET=EALL, MATERIAL=M\n";
+    let d = parse_str(&text, "ranges.inp").unwrap();
+    let expected: Vec<usize> = labels
+        .iter()
+        .enumerate()
+        .filter(|(_, &l)| {
+            ranges
+                .iter()
+                .any(|&(a, b, s)| l >= a && l <= b && (l - a) % s == 0)
+        })
+        .map(|(i, _)| i)
+        .collect();
+    assert_eq!(d.model.node_sets["R"], expected);
+}
+
+#[test]
 fn a_deck_without_elements_is_an_error() {
     let e = parse_str("*NODE\n1, 0, 0, 0\n", "nodes.inp").unwrap_err();
     assert!(matches!(e, DeckError::EmptyModel { nodes: 1, .. }), "{e}");

@@ -193,38 +193,71 @@ fn undefined(loc: &Loc, what: &'static str, name: impl ToString) -> DeckError {
     }
 }
 
-/// The indices of the existing labels of a `GENERATE` range, in time linear in the smaller
-/// of the range and the model.
-fn range_members(first: u64, last: u64, step: u64, index: &HashMap<u64, usize>) -> Vec<usize> {
-    let count = (last - first) / step + 1;
-    if count as usize <= 4 * index.len() + 16 {
-        let mut out = Vec::new();
-        let mut l = first;
-        while l <= last {
-            out.extend(index.get(&l));
-            l = match l.checked_add(step) {
-                Some(next) => next,
-                None => break,
-            };
+/// Adds the indices of the existing labels of a set's `GENERATE` ranges to `out`.
+///
+/// Ranges with the same step and the same residue are merged into disjoint intervals first,
+/// and each interval is walked either label by label or over the model's labels inside it
+/// (`sorted`, by binary search), whichever is shorter: many overlapping ranges cost no more
+/// than one.
+fn range_members(
+    ranges: &BTreeSet<(u64, u64, u64)>,
+    sorted: &[(u64, usize)],
+    index: &HashMap<u64, usize>,
+    out: &mut Vec<usize>,
+) {
+    let mut classes: BTreeMap<(u64, u64), Vec<(u64, u64)>> = BTreeMap::new();
+    for &(first, last, step) in ranges {
+        classes
+            .entry((step, first % step))
+            .or_default()
+            .push((first, last));
+    }
+    for ((step, _), mut intervals) in classes {
+        intervals.sort_unstable();
+        let mut merged: Vec<(u64, u64)> = Vec::with_capacity(intervals.len());
+        for (first, last) in intervals {
+            match merged.last_mut() {
+                // Same residue: `first` lies on the grid of the previous interval.
+                Some((a, b)) if first <= (*a + (*b - *a) / step * step).saturating_add(step) => {
+                    *b = (*b).max(last);
+                }
+                _ => merged.push((first, last)),
+            }
         }
-        out
-    } else {
-        index
-            .iter()
-            .filter(|(&l, _)| l >= first && l <= last && (l - first).is_multiple_of(step))
-            .map(|(_, &i)| i)
-            .collect()
+        for (first, last) in merged {
+            let count = (last - first) / step + 1;
+            let lo = sorted.partition_point(|&(l, _)| l < first);
+            let hi = sorted.partition_point(|&(l, _)| l <= last);
+            if count <= (hi - lo) as u64 {
+                let mut l = first;
+                loop {
+                    out.extend(index.get(&l));
+                    match l.checked_add(step) {
+                        Some(next) if next <= last => l = next,
+                        _ => break,
+                    }
+                }
+            } else {
+                out.extend(
+                    sorted[lo..hi]
+                        .iter()
+                        .filter(|&&(l, _)| (l - first).is_multiple_of(step))
+                        .map(|&(_, i)| i),
+                );
+            }
+        }
     }
 }
 
-/// Resolves every set to sorted, unique indices; each distinct range is resolved once, so
-/// no set can hold more members than the model has entities.
+/// Resolves every set to sorted, unique indices (so no set can hold more members than the
+/// model has entities), in time linear in the sizes of the sets and their ranges.
 fn resolve_sets(
     sets: &BTreeMap<String, SetDef>,
     index: &HashMap<u64, usize>,
     what: &'static str,
 ) -> Result<BTreeMap<String, Vec<usize>>, DeckError> {
-    let mut ranges: HashMap<(u64, u64, u64), Vec<usize>> = HashMap::new();
+    let mut sorted: Vec<(u64, usize)> = index.iter().map(|(&l, &i)| (l, i)).collect();
+    sorted.sort_unstable();
     let mut out = BTreeMap::new();
     for (name, def) in sets {
         let mut members = Vec::with_capacity(def.labels.len());
@@ -235,12 +268,7 @@ fn resolve_sets(
                     .ok_or_else(|| undefined(loc, what, label))?,
             );
         }
-        for &(first, last, step) in &def.ranges {
-            let r = ranges
-                .entry((first, last, step))
-                .or_insert_with(|| range_members(first, last, step, index));
-            members.extend_from_slice(r);
-        }
+        range_members(&def.ranges, &sorted, index, &mut members);
         members.sort_unstable();
         members.dedup();
         out.insert(name.clone(), members);
