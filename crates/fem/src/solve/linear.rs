@@ -6,6 +6,7 @@ use std::time::Instant;
 use nalgebra::{DMatrix, Matrix6};
 use rayon::prelude::*;
 
+use super::finite::{check_finite, check_work, non_finite};
 use super::ordering;
 use super::rigid;
 use super::sparse::{CholeskySolver, Ordering, Precision, SolveInfo, SparseError};
@@ -46,6 +47,12 @@ pub struct Options {
     pub precision: PrecisionChoice,
     /// Threads for the factorization and assembly (the rayon pool is used for assembly).
     pub threads: usize,
+    /// The most increments of a nonlinear step; `Some` replaces the step's own limit
+    /// (`Step::max_increments`).
+    pub max_increments: Option<usize>,
+    /// Wall-clock deadline for nonlinear steps, checked before each increment
+    /// ([`SolveError::TimeLimit`] once passed).
+    pub deadline: Option<Instant>,
 }
 
 impl Default for Options {
@@ -54,6 +61,8 @@ impl Default for Options {
             ordering: OrderingChoice::Auto,
             precision: PrecisionChoice::Auto,
             threads: rayon::current_num_threads(),
+            max_increments: None,
+            deadline: None,
         }
     }
 }
@@ -139,9 +148,12 @@ pub fn element_stiffness(model: &Model, e: usize) -> Result<DMatrix<f64>, SolveE
 /// quadrature points and nodes.
 ///
 /// # Errors
-/// [`SolveError::Model`] for a broken invariant; [`SolveError::Element`] naming the first
-/// inverted or degenerate element.
+/// [`SolveError::EmptyModel`] for a model without elements, [`SolveError::Model`] for a
+/// broken invariant, [`SolveError::Element`] naming the first inverted or degenerate element.
 pub fn check_elements(model: &Model) -> Result<(), SolveError> {
+    if model.mesh.elements.is_empty() {
+        return Err(SolveError::EmptyModel);
+    }
     model.check()?;
     (0..model.mesh.elements.len())
         .into_par_iter()
@@ -179,6 +191,16 @@ pub fn external_forces(model: &Model, step: &Step) -> Result<Vec<f64>, SolveErro
             });
         }
         f[l.node * dpn + l.dof] += l.value;
+        if !f[l.node * dpn + l.dof].is_finite() {
+            return Err(non_finite(
+                step,
+                format!(
+                    "the concentrated load (*CLOAD) on node {}, dof {}",
+                    mesh.node_labels[l.node],
+                    l.dof + 1
+                ),
+            ));
+        }
     }
     for p in &step.pressures {
         let elem = &mesh.elements[p.element];
@@ -195,6 +217,16 @@ pub fn external_forces(model: &Model, step: &Step) -> Result<Vec<f64>, SolveErro
             face: p.face + 1,
             faces: faces::face_count(elem.kind.shape),
         })?;
+        if fe.iter().any(|v| !v.is_finite()) {
+            return Err(non_finite(
+                step,
+                format!(
+                    "the pressure (*DLOAD P{}) on element {}",
+                    p.face + 1,
+                    elem.label
+                ),
+            ));
+        }
         for (k, g) in assembly_dofs(&elem.nodes, dpn).into_iter().enumerate() {
             f[g] += fe[k];
         }
@@ -214,9 +246,25 @@ pub fn external_forces(model: &Model, step: &Step) -> Result<Vec<f64>, SolveErro
         let coords = mesh.element_coords(g.element);
         let fe = el::body_load(elem.kind, &coords, b, model.sections[g.element].thickness)
             .map_err(|s| element_error(model, g.element, s))?;
+        if fe.iter().any(|v| !v.is_finite()) {
+            return Err(non_finite(
+                step,
+                format!("the gravity load (*DLOAD GRAV) on element {}", elem.label),
+            ));
+        }
         for (k, gd) in assembly_dofs(&elem.nodes, dpn).into_iter().enumerate() {
             f[gd] += fe[k];
         }
+    }
+    if let Some(g) = f.iter().position(|v| !v.is_finite()) {
+        return Err(non_finite(
+            step,
+            format!(
+                "the total load on node {}, dof {}",
+                mesh.node_labels[g / dpn],
+                g % dpn + 1
+            ),
+        ));
     }
     Ok(f)
 }
@@ -300,7 +348,8 @@ pub fn singular_error(model: &Model, dofs: &DofMap, err: SparseError) -> SolveEr
 ///
 /// # Errors
 /// [`SolveError`]: an inverted element, a material without elastic constants, a free
-/// rigid-body motion, a singular stiffness, an invalid load.
+/// rigid-body motion, a singular stiffness, an invalid load, a load or displacement that is
+/// not finite ([`SolveError::NonFinite`]), a model without elements.
 pub fn solve_static(
     model: &Model,
     step: &Step,
@@ -362,7 +411,10 @@ pub fn solve_static(
 
     let t = Instant::now();
     let u = dofs.expand(&rhs);
+    check_finite(model, step, &f_ext, "the displacement", &u)?;
     let reactions = reactions(model, &dofs, &u, &f_ext)?;
+    check_finite(model, step, &f_ext, "the reaction force", &reactions)?;
+    check_work(model, step, &f_ext, &reactions, &u)?;
     let t_recover = t.elapsed().as_secs_f64();
     Ok(StaticSolution {
         dpn,

@@ -4,7 +4,7 @@
 //! resolved to 0-based indices once, when the first `*STEP` starts (or at the end of the
 //! deck); history data inside steps is then resolved as it is read.
 
-use std::collections::{BTreeMap, HashMap, HashSet};
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::path::PathBuf;
 
 use maxillo_fem::element::ElementType;
@@ -18,13 +18,34 @@ use super::error::DeckError;
 use super::lines::{parse_label, Loc};
 use super::Deck;
 
-/// A member of a node or element set, by label.
-#[derive(Clone, Debug)]
-pub(crate) enum Member {
-    /// An explicit label: it must exist.
-    Label(u64, Loc),
-    /// `GENERATE` range: labels that do not exist are skipped, as CalculiX does.
-    Range { first: u64, last: u64, step: u64 },
+/// A node or element set as written: explicit labels and `GENERATE` ranges, each kept once
+/// (a set naming another set takes the union, so nesting cannot multiply members).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct SetDef {
+    /// Explicit labels (each must exist), with where each was first named.
+    pub labels: BTreeMap<u64, Loc>,
+    /// `GENERATE` ranges (first, last, step): labels that do not exist are skipped, as
+    /// CalculiX does.
+    pub ranges: BTreeSet<(u64, u64, u64)>,
+}
+
+impl SetDef {
+    /// Adds `label`, named at `loc`.
+    pub fn add(&mut self, label: u64, loc: &Loc) {
+        self.labels.entry(label).or_insert_with(|| loc.clone());
+    }
+
+    /// Adds every member of `other`, in time linear in the sizes of both.
+    pub fn union(&mut self, other: &SetDef) {
+        if self.labels.is_empty() {
+            self.labels = other.labels.clone();
+        } else {
+            for (&l, loc) in &other.labels {
+                self.labels.entry(l).or_insert_with(|| loc.clone());
+            }
+        }
+        self.ranges.extend(other.ranges.iter().copied());
+    }
 }
 
 #[derive(Debug)]
@@ -116,6 +137,8 @@ pub(crate) struct StepState {
     pub renewed: Renewed,
     /// `*CONTROLS` in effect.
     pub controls: Controls,
+    /// `*STEP, INC=` (Abaqus's default 100 when absent).
+    pub max_increments: usize,
 }
 
 /// The model data once resolved to indices.
@@ -140,8 +163,8 @@ pub(crate) struct Builder {
     pub node_index: HashMap<u64, usize>,
     pub elements: Vec<PendingElement>,
     pub element_index: HashMap<u64, usize>,
-    pub node_sets: BTreeMap<String, Vec<Member>>,
-    pub element_sets: BTreeMap<String, Vec<Member>>,
+    pub node_sets: BTreeMap<String, SetDef>,
+    pub element_sets: BTreeMap<String, SetDef>,
     pub materials: Vec<Material>,
     pub material_locs: Vec<Loc>,
     pub material_index: HashMap<String, usize>,
@@ -170,46 +193,86 @@ fn undefined(loc: &Loc, what: &'static str, name: impl ToString) -> DeckError {
     }
 }
 
-/// Resolves set members to sorted, unique indices.
-fn resolve_members(
-    members: &[Member],
+/// Adds the indices of the existing labels of a set's `GENERATE` ranges to `out`.
+///
+/// Ranges with the same step and the same residue are merged into disjoint intervals first,
+/// and each interval is walked either label by label or over the model's labels inside it
+/// (`sorted`, by binary search), whichever is shorter: many overlapping ranges cost no more
+/// than one.
+fn range_members(
+    ranges: &BTreeSet<(u64, u64, u64)>,
+    sorted: &[(u64, usize)],
     index: &HashMap<u64, usize>,
-    what: &'static str,
-) -> Result<Vec<usize>, DeckError> {
-    let mut out = Vec::new();
-    for m in members {
-        match m {
-            Member::Label(label, loc) => {
-                out.push(
-                    *index
-                        .get(label)
-                        .ok_or_else(|| undefined(loc, what, label))?,
-                );
-            }
-            Member::Range { first, last, step } => {
-                let count = (last - first) / step + 1;
-                if count as usize <= 4 * index.len() + 16 {
-                    let mut l = *first;
-                    while l <= *last {
-                        out.extend(index.get(&l));
-                        l = match l.checked_add(*step) {
-                            Some(next) => next,
-                            None => break,
-                        };
-                    }
-                } else {
-                    out.extend(
-                        index
-                            .iter()
-                            .filter(|(&l, _)| l >= *first && l <= *last && (l - first) % step == 0)
-                            .map(|(_, &i)| i),
-                    );
+    out: &mut Vec<usize>,
+) {
+    let mut classes: BTreeMap<(u64, u64), Vec<(u64, u64)>> = BTreeMap::new();
+    for &(first, last, step) in ranges {
+        classes
+            .entry((step, first % step))
+            .or_default()
+            .push((first, last));
+    }
+    for ((step, _), mut intervals) in classes {
+        intervals.sort_unstable();
+        let mut merged: Vec<(u64, u64)> = Vec::with_capacity(intervals.len());
+        for (first, last) in intervals {
+            match merged.last_mut() {
+                // Same residue: `first` lies on the grid of the previous interval.
+                Some((a, b)) if first <= (*a + (*b - *a) / step * step).saturating_add(step) => {
+                    *b = (*b).max(last);
                 }
+                _ => merged.push((first, last)),
+            }
+        }
+        for (first, last) in merged {
+            let count = (last - first) / step + 1;
+            let lo = sorted.partition_point(|&(l, _)| l < first);
+            let hi = sorted.partition_point(|&(l, _)| l <= last);
+            if count <= (hi - lo) as u64 {
+                let mut l = first;
+                loop {
+                    out.extend(index.get(&l));
+                    match l.checked_add(step) {
+                        Some(next) if next <= last => l = next,
+                        _ => break,
+                    }
+                }
+            } else {
+                out.extend(
+                    sorted[lo..hi]
+                        .iter()
+                        .filter(|&&(l, _)| (l - first).is_multiple_of(step))
+                        .map(|&(_, i)| i),
+                );
             }
         }
     }
-    out.sort_unstable();
-    out.dedup();
+}
+
+/// Resolves every set to sorted, unique indices (so no set can hold more members than the
+/// model has entities), in time linear in the sizes of the sets and their ranges.
+fn resolve_sets(
+    sets: &BTreeMap<String, SetDef>,
+    index: &HashMap<u64, usize>,
+    what: &'static str,
+) -> Result<BTreeMap<String, Vec<usize>>, DeckError> {
+    let mut sorted: Vec<(u64, usize)> = index.iter().map(|(&l, &i)| (l, i)).collect();
+    sorted.sort_unstable();
+    let mut out = BTreeMap::new();
+    for (name, def) in sets {
+        let mut members = Vec::with_capacity(def.labels.len());
+        for (label, loc) in &def.labels {
+            members.push(
+                *index
+                    .get(label)
+                    .ok_or_else(|| undefined(loc, what, label))?,
+            );
+        }
+        range_members(&def.ranges, &sorted, index, &mut members);
+        members.sort_unstable();
+        members.dedup();
+        out.insert(name.clone(), members);
+    }
     Ok(out)
 }
 
@@ -228,19 +291,8 @@ impl Builder {
 
     fn resolve(&mut self) -> Result<Closed, DeckError> {
         let mesh = self.mesh()?;
-        let node_sets = self
-            .node_sets
-            .iter()
-            .map(|(name, m)| Ok((name.clone(), resolve_members(m, &self.node_index, "node")?)))
-            .collect::<Result<BTreeMap<_, _>, DeckError>>()?;
-        let element_sets = self
-            .element_sets
-            .iter()
-            .map(|(name, m)| {
-                let members = resolve_members(m, &self.element_index, "element")?;
-                Ok((name.clone(), members))
-            })
-            .collect::<Result<BTreeMap<_, _>, DeckError>>()?;
+        let node_sets = resolve_sets(&self.node_sets, &self.node_index, "node")?;
+        let element_sets = resolve_sets(&self.element_sets, &self.element_index, "element")?;
         let element_lines = self
             .elements
             .iter()
@@ -451,6 +503,7 @@ impl Builder {
                 })
                 .collect(),
             controls: state.controls,
+            max_increments: Some(state.max_increments),
         });
         self.carried = state.loads;
         Ok(())
@@ -471,6 +524,12 @@ impl Builder {
             Some(closed) => closed,
             None => self.resolve()?,
         };
+        if closed.mesh.elements.is_empty() {
+            return Err(DeckError::EmptyModel {
+                file: files.first().cloned().unwrap_or_default(),
+                nodes: closed.mesh.coords.len(),
+            });
+        }
         let model = Model {
             heading: self.heading,
             mesh: closed.mesh,

@@ -4,7 +4,8 @@
 //! Elements are grouped by type; every element set and node set of the model is written;
 //! elements sharing a material, orientation and thickness get one `*SOLID SECTION` (and
 //! one `*ORIENTATION`) each; each step is written with its complete boundary conditions
-//! and loads (`OP=NEW`), and a `*NODE PRINT` of the displacements.
+//! and loads (`OP=NEW`), its `NAME=`, `NLGEOM`, `INC=` and `*CONTROLS`, and a
+//! `*NODE PRINT` of the displacements.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -14,7 +15,7 @@ use std::path::Path;
 use maxillo_fem::element::ElementType;
 use maxillo_fem::material::hyperelastic::HyperelasticLaw;
 use maxillo_fem::material::LinearElastic;
-use maxillo_fem::model::{Model, Procedure};
+use maxillo_fem::model::{Controls, Model, Procedure};
 use thiserror::Error;
 
 use crate::atomic;
@@ -65,8 +66,17 @@ fn labels_block(out: &mut String, labels: impl Iterator<Item = u64>) {
 /// # Errors
 /// [`WriteError::Unsupported`] for a material law that has no deck form (the muscle law).
 pub fn to_string(model: &Model, options: &WriteOptions) -> Result<String, WriteError> {
-    let mesh = &model.mesh;
     let mut out = String::new();
+    write_mesh(&mut out, model, options);
+    write_materials(&mut out, model)?;
+    write_sections(&mut out, model);
+    write_steps(&mut out, model);
+    Ok(out)
+}
+
+/// Heading, nodes, elements grouped by type, and the model's sets.
+fn write_mesh(out: &mut String, model: &Model, options: &WriteOptions) {
+    let mesh = &model.mesh;
     let _ = writeln!(out, "*HEADING");
     let heading = if model.heading.is_empty() {
         "written by maxillo"
@@ -110,15 +120,19 @@ pub fn to_string(model: &Model, options: &WriteOptions) -> Result<String, WriteE
             continue;
         }
         let _ = writeln!(out, "*NSET, NSET={name}");
-        labels_block(&mut out, nodes.iter().map(|&n| mesh.node_labels[n]));
+        labels_block(out, nodes.iter().map(|&n| mesh.node_labels[n]));
     }
     for (name, elements) in &model.element_sets {
         if name == "EALL" {
             continue;
         }
         let _ = writeln!(out, "*ELSET, ELSET={name}");
-        labels_block(&mut out, elements.iter().map(|&e| mesh.elements[e].label));
+        labels_block(out, elements.iter().map(|&e| mesh.elements[e].label));
     }
+}
+
+/// `*MATERIAL` with its options.
+fn write_materials(out: &mut String, model: &Model) -> Result<(), WriteError> {
     for mat in &model.materials {
         let _ = writeln!(out, "*MATERIAL, NAME={}", mat.name);
         if let Some(law) = &mat.elastic {
@@ -191,9 +205,25 @@ pub fn to_string(model: &Model, options: &WriteOptions) -> Result<String, WriteE
             );
         }
     }
-    write_sections(&mut out, model);
+    Ok(())
+}
+
+/// Each step with its procedure, controls, complete boundary conditions and loads.
+fn write_steps(out: &mut String, model: &Model) {
+    let mesh = &model.mesh;
+    let mut controls = Controls::default();
     for step in &model.steps {
-        let _ = writeln!(out, "*STEP{}", if step.nlgeom { ", NLGEOM" } else { "" });
+        let mut head = String::from("*STEP");
+        if !step.name.is_empty() && !step.name.contains([',', '=', '\n', '\r', '*']) {
+            let _ = write!(head, ", NAME={}", step.name.trim());
+        }
+        if step.nlgeom {
+            head.push_str(", NLGEOM");
+        }
+        if let Some(n) = step.max_increments {
+            let _ = write!(head, ", INC={n}");
+        }
+        let _ = writeln!(out, "{head}");
         match &step.procedure {
             Procedure::Static(inc) => {
                 let _ = writeln!(out, "*STATIC{}", if inc.direct { ", DIRECT" } else { "" });
@@ -222,6 +252,10 @@ pub fn to_string(model: &Model, options: &WriteOptions) -> Result<String, WriteE
                     num(d.maximum)
                 );
             }
+        }
+        if step.controls != controls {
+            write_controls(out, &step.controls);
+            controls = step.controls;
         }
         if !step.prescribed.is_empty() {
             let _ = writeln!(out, "*BOUNDARY, OP=NEW");
@@ -274,7 +308,51 @@ pub fn to_string(model: &Model, options: &WriteOptions) -> Result<String, WriteE
         }
         let _ = writeln!(out, "*NODE PRINT, NSET=NALL\nU\n*END STEP");
     }
-    Ok(out)
+}
+
+/// `*CONTROLS` that turn the defaults into `c`: a reset, then each group that differs.
+fn write_controls(out: &mut String, c: &Controls) {
+    let d = Controls::default();
+    let _ = writeln!(out, "*CONTROLS, RESET");
+    if (c.residual, c.correction, c.initial_flux, c.zero_flux)
+        != (d.residual, d.correction, d.initial_flux, d.zero_flux)
+    {
+        let _ = writeln!(
+            out,
+            "*CONTROLS, PARAMETERS=FIELD\n{}, {}, {}, , , {}",
+            num(c.residual),
+            num(c.correction),
+            num(c.initial_flux),
+            num(c.zero_flux)
+        );
+    }
+    let counts = (
+        c.divergence_check,
+        c.rate_check,
+        c.max_iterations,
+        c.increase_below,
+    );
+    let default_counts = (
+        d.divergence_check,
+        d.rate_check,
+        d.max_iterations,
+        d.increase_below,
+    );
+    if counts != default_counts || (c.cutback, c.growth) != (d.cutback, d.growth) {
+        let _ = writeln!(
+            out,
+            "*CONTROLS, PARAMETERS=TIME INCREMENTATION\n{}, {}, , {}, , {}\n{}, , , , , , {}",
+            c.divergence_check,
+            c.rate_check,
+            c.max_iterations,
+            c.increase_below,
+            num(c.cutback),
+            num(c.growth)
+        );
+    }
+    if !c.line_search {
+        let _ = writeln!(out, "*CONTROLS, PARAMETERS=LINE SEARCH\n0");
+    }
 }
 
 fn join(v: &[f64]) -> String {
@@ -312,22 +390,31 @@ fn write_sections(out: &mut String, model: &Model) {
         groups[g].3.push(e);
     }
     let plane = model.mesh.dim() == 2;
-    // Generated set names must not meet the model's own sets (a deck written by maxillo and
-    // read back has SECTION_k sets already): a second *ELSET of the same name would add to it.
-    let mut prefix = String::from("SECTION");
-    while model
+    // A group whose elements form one of the model's sets uses that set (written above, or
+    // as EALL by *ELEMENT); others get a new SECTION_n set, named apart from the model's.
+    let all = model.mesh.elements.len();
+    let existing: BTreeMap<&[usize], &str> = model
         .element_sets
-        .keys()
-        .any(|n| n.starts_with(&format!("{prefix}_")))
-    {
-        prefix.push('X');
-    }
+        .iter()
+        .filter(|(name, m)| name.as_str() != "EALL" || m.len() == all)
+        .map(|(name, m)| (m.as_slice(), name.as_str()))
+        .collect();
+    let mut next = 0;
     for (k, (material, axes, thickness, elements)) in groups.iter().enumerate() {
-        let _ = writeln!(out, "*ELSET, ELSET={prefix}_{}", k + 1);
-        labels_block(out, elements.iter().map(|&e| model.mesh.elements[e].label));
+        let elset = match existing.get(elements.as_slice()) {
+            Some(name) => name.to_string(),
+            None => loop {
+                next += 1;
+                let name = format!("SECTION_{next}");
+                if !model.element_sets.contains_key(&name) {
+                    let _ = writeln!(out, "*ELSET, ELSET={name}");
+                    labels_block(out, elements.iter().map(|&e| model.mesh.elements[e].label));
+                    break name;
+                }
+            },
+        };
         let mut line = format!(
-            "*SOLID SECTION, ELSET={prefix}_{}, MATERIAL={}",
-            k + 1,
+            "*SOLID SECTION, ELSET={elset}, MATERIAL={}",
             model.materials[*material].name
         );
         if let Some(a) = axes {
