@@ -35,7 +35,9 @@ fn deck(step: &str, history: &str) -> String {
 fn failure(out: &Output, needles: &[&str]) -> String {
     let err = String::from_utf8_lossy(&out.stderr).to_string();
     assert_eq!(out.status.code(), Some(2), "exit code; stderr: {err}");
-    assert_eq!(err.trim().lines().count(), 1, "one paragraph: {err}");
+    // Lines reporting converged increments may come first; then one error paragraph.
+    let errors: Vec<&str> = err.lines().filter(|l| !l.starts_with("step ")).collect();
+    assert_eq!(errors.len(), 1, "one paragraph: {err}");
     for n in needles {
         assert!(err.contains(n), "{n:?} not in {err:?}");
     }
@@ -76,6 +78,9 @@ fn tiny_increments_stop_at_the_step_limit_or_the_flags() {
     let o = solve(&path, &out, &[]);
     failure(&o, &["Step-1", "100 increments"]);
     assert!(t.elapsed() < Duration::from_secs(60));
+    // The increments done are kept, and summary.json says where the run stopped.
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(summary.contains("\"completed\": false"), "{summary}");
     let o = solve(&path, &out, &["--max-increments", "7"]);
     failure(&o, &["Step-1", "7 increments"]);
     let o = solve(&path, &out, &["--time-limit", "0.000001"]);
