@@ -207,12 +207,6 @@ pub fn phantom(a: &PhantomArgs) -> Result<Value> {
     if a.out.is_none() && a.dicom.is_none() {
         bail!("ct phantom needs --out FILE.nii[.gz] and/or --dicom DIR");
     }
-    if let Some(out) = &a.out {
-        let name = out.to_string_lossy().to_ascii_lowercase();
-        if !(name.ends_with(".nii") || name.ends_with(".nii.gz")) {
-            bail!("{}: expected a .nii or .nii.gz output name", out.display());
-        }
-    }
     if !(0.2..=10.0).contains(&a.voxel) {
         bail!(
             "--voxel {} mm: the voxel size must be 0.2 ..= 10 mm",
@@ -234,6 +228,12 @@ pub fn phantom(a: &PhantomArgs) -> Result<Value> {
     if let Some(t) = a.truth_voxel {
         if !(0.2..=5.0).contains(&t) {
             bail!("--truth-voxel {t} mm: the truth resolution must be 0.2 ..= 5 mm");
+        }
+    }
+    if let Some(out) = &a.out {
+        let name = out.to_string_lossy().to_ascii_lowercase();
+        if !(name.ends_with(".nii") || name.ends_with(".nii.gz")) {
+            bail!("{}: expected a .nii or .nii.gz output name", out.display());
         }
     }
     let truth_h = a.truth_voxel.unwrap_or((a.voxel / 2.0).clamp(0.2, 0.75));

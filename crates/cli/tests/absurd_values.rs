@@ -40,6 +40,9 @@ fn absurd_values_fail_in_milliseconds_and_write_nothing() {
             "--smooth",
         ),
         (&["solve", "missing.inp", "--threads", "0"], "--threads"),
+        // A negative number reaches the range check (not "unexpected argument '-1'").
+        (&["ct", "phantom", "--voxel", "-1"], "--voxel -1"),
+        (&["ct", "phantom", "--noise", "-5"], "--noise -5"),
     ];
     for (k, (args, needle)) in cases.iter().enumerate() {
         let out = tmp.path().join(format!("out-{k}"));
@@ -64,4 +67,20 @@ fn absurd_values_fail_in_milliseconds_and_write_nothing() {
             "{args:?} took {elapsed:?}"
         );
     }
+}
+
+#[test]
+fn a_fine_voxel_is_not_refused_through_an_option_never_set() {
+    // --voxel 0.3 once failed on the default truth resolution (voxel / 2 < 0.2).
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("fine.nii.gz");
+    let o = Command::new(env!("CARGO_BIN_EXE_maxillo"))
+        .args([
+            "ct", "phantom", "--voxel", "0.3", "--fov", "12,12,12", "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.is_file());
 }
