@@ -1,0 +1,188 @@
+//! What `face muscle` writes: the VTU, the displacements, the pictures and summary.json.
+
+use super::*;
+
+/// Writes the muscle solve's VTU, displacements, pictures and summary.json; returns the
+/// summary.
+pub(super) fn write_muscle_outputs(
+    out: &Path,
+    params: &AtlasParams,
+    inputs: &[(String, f64, f64)],
+    run: &MuscleRun,
+    mesh: Option<(serde_json::Value, Option<String>)>,
+) -> Result<serde_json::Value> {
+    let t = Instant::now();
+    let atlas = &run.atlas;
+    let model = &atlas.model;
+    let u = run.solution.u();
+    output::ensure_dir(out)?;
+    match &run.solution {
+        MuscleSolution::Linear(s) => results::write_static_vtu(&out.join("face.vtu"), model, s)?,
+        MuscleSolution::Nonlinear(s) => {
+            solve::write_nonlinear_vtu(&out.join("face.vtu"), model, u, Some(&s.reactions), None)?
+        }
+    }
+    let u3 = results::nodal_vectors(u, 3);
+    maxillo_io::csv::write_displacements(
+        &out.join("displacements.csv"),
+        &model.mesh.node_labels,
+        &u3,
+    )
+    .context("cannot write displacements.csv")?;
+    let mag: Vec<f64> = u3
+        .iter()
+        .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
+        .collect();
+    let faces = atlas.layer_outer_faces(2 * atlas.params.layers - 1);
+    let before = surface(&model.mesh.coords, &faces, None, None);
+    let after = surface(&model.mesh.coords, &faces, Some(u), Some(&|a| mag[a]));
+    let side = profile_of_moving_side(&model.mesh.coords, &mag);
+    let umax_mm = mag.iter().copied().fold(0.0, f64::max);
+    let note = Some(format!(
+        "deformed at true scale (largest displacement {umax_mm:.3} mm); colour: displacement magnitude"
+    ));
+    let title = |what: &str| {
+        format!(
+            "{what}: {}",
+            inputs
+                .iter()
+                .map(|(n, f, _)| format!("{n} {f} N"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
+    let pictures = vec![
+        save(
+            out,
+            "before_front.png",
+            &before,
+            View::Front,
+            caption(&title("Before"), View::Front, None, None),
+        )?,
+        save(
+            out,
+            "after_front.png",
+            &after,
+            View::Front,
+            caption(
+                &title("After"),
+                View::Front,
+                Some((&mag_of(&after), "|u| (mm)")),
+                note.clone(),
+            ),
+        )?,
+        save(
+            out,
+            "before_profile.png",
+            &before,
+            side,
+            caption(&title("Before"), side, None, None),
+        )?,
+        save(
+            out,
+            "after_profile.png",
+            &after,
+            side,
+            caption(
+                &title("After"),
+                side,
+                Some((&mag_of(&after), "|u| (mm)")),
+                note,
+            ),
+        )?,
+    ];
+    let (umax, node) =
+        mag.iter()
+            .zip(&model.mesh.node_labels)
+            .fold(
+                (0.0, 0u64),
+                |best, (&m, &l)| if m > best.0 { (m, l) } else { best },
+            );
+    let mut marks = serde_json::Map::new();
+    for (name, &a) in &atlas.landmarks {
+        marks.insert(
+            name.clone(),
+            json!({
+                "node": model.mesh.node_labels[a],
+                "position": model.mesh.coords[a],
+                "displacement": u3[a],
+                "magnitude": mag[a],
+            }),
+        );
+    }
+    let (analysis, solver) = solver_summary(&run.solution);
+    let mut warnings = Vec::new();
+    let mut small_strain = serde_json::Value::Null;
+    if let MuscleSolution::Linear(s) = &run.solution {
+        let (check, w) = results::small_strain_warnings(model, &s.u, "face muscle");
+        small_strain = json!(check);
+        warnings.extend(w);
+    }
+    let (mesh_record, mesh_warning) = mesh.unzip();
+    if let Some(w) = mesh_warning.flatten() {
+        eprintln!("warning: face muscle: {w}");
+        warnings.push(w);
+    }
+    let summary = json!({
+        "units": "mm, N, MPa; DICOM LPS coordinates (x left, y posterior, z superior)",
+        "analysis": analysis,
+        "force_distribution": "uniform body force along the fibres (toward the bone insertion) over the muscle volume, lumped equally on each element's nodes; magnitudes sum to the force",
+        "muscles": inputs.iter().map(|(n, f, a)| json!({
+            "name": n, "sets": muscles::resolve(n).unwrap_or_default(), "force_n": f, "activation": a,
+        })).collect::<Vec<_>>(),
+        "params": params,
+        "elements": model.mesh.elements.len(),
+        "nodes": model.mesh.num_nodes(),
+        "max_displacement": umax,
+        "max_displacement_node": node,
+        "landmarks": marks,
+        "solver": solver,
+        "small_strain_check": small_strain,
+        "mesh_check": mesh_record,
+        "warnings": warnings,
+        "time_s": { "generate": run.time_generate, "solve": run.time_solve, "write": t.elapsed().as_secs_f64() },
+        "outputs": ([vec!["face.vtu".to_string(), "displacements.csv".to_string()], pictures].concat()),
+    });
+    output::write_json(&out.join("summary.json"), &summary)?;
+    Ok(summary)
+}
+
+/// The summary's analysis line and solver record.
+fn solver_summary(solution: &MuscleSolution) -> (&'static str, serde_json::Value) {
+    match solution {
+        MuscleSolution::Linear(st) => {
+            let tm = &st.stats.timings;
+            let st = &st.stats;
+            (
+                "linear static, small deformation; bone-attached nodes fixed",
+                json!({
+                    "method": "sparse supernodal Cholesky (faer)",
+                    "ordering": st.ordering,
+                    "dofs": st.equations,
+                    "nonzeros": st.nonzeros,
+                    "factor_nonzeros": st.factor_nonzeros,
+                    "factor_gflop": st.factor_flops / 1e9,
+                    "time_s": {"assemble": tm.assemble, "order": tm.order, "symbolic": tm.symbolic, "factor": tm.factor, "solve": tm.solve},
+                }),
+            )
+        }
+        MuscleSolution::Nonlinear(s) => {
+            let tm = &s.timings;
+            (
+                "nonlinear static, large deformation (NLGEOM, total Lagrangian); passive skin neo-Hookean, muscles transversely isotropic hyperelastic about each element's fibre, with the linear laws' small-strain moduli; forces keep their reference directions; bone-attached nodes fixed",
+                json!({
+                    "method": "Newton-Raphson with line search over load increments, sparse supernodal Cholesky (faer) per iteration",
+                    "ordering": s.ordering,
+                    "dofs": s.equations,
+                    "nonzeros": s.nonzeros,
+                    "factor_nonzeros": s.factor_nonzeros,
+                    "increments": s.increments.len(),
+                    "iterations": s.increments.iter().map(|r| r.iterations).sum::<usize>(),
+                    "cutbacks": s.increments.iter().map(|r| r.cutbacks).sum::<usize>(),
+                    "increment_log": s.increments.iter().map(solve::increment_json).collect::<Vec<_>>(),
+                    "time_s": {"assemble": tm.assemble, "order": tm.order, "symbolic": tm.symbolic, "factor": tm.factor, "solve": tm.solve},
+                }),
+            )
+        }
+    }
+}
