@@ -102,7 +102,11 @@ pub fn run(a: &MatchArgs) -> Result<Value> {
     let atlas_min_sj = min_scaled_jacobian(model);
     let mut attempts = Vec::new();
     let mut matched = None;
-    for (k, options) in attempt_options().into_iter().enumerate() {
+    for (k, options) in PatientOptions::default()
+        .escalation()
+        .into_iter()
+        .enumerate()
+    {
         let m = times.time(&format!("mesh_matching_{}", k + 1), &progress, || {
             match_once(&source, model, &skin, &skull, &options)
         })?;
@@ -199,28 +203,6 @@ fn match_once(
             (m.model, None, BTreeMap::new(), report)
         }
     })
-}
-
-/// The registrations tried in turn until one gives a valid model after repair: the default
-/// (40 -> 5 mm), then stiffer, then stopping at the 10 mm and the 20 mm lattice. A finer
-/// lattice follows the skin more closely but can fold the elements of a model far from the
-/// patient; the first valid one wins.
-fn attempt_options() -> Vec<PatientOptions> {
-    let base = PatientOptions::default();
-    let with = |spacings: &[f64], lambda: &[f64]| {
-        let mut o = base.clone();
-        o.registration.elastic.spacings = spacings.to_vec();
-        o.registration.elastic.lambda = lambda.to_vec();
-        o
-    };
-    let e = &base.registration.elastic;
-    let stiff: Vec<f64> = e.lambda.iter().map(|l| 5.0 * l).collect();
-    vec![
-        base.clone(),
-        with(&e.spacings, &stiff),
-        with(&e.spacings[..3], &stiff[..3]),
-        with(&e.spacings[..2], &stiff[..2]),
-    ]
 }
 
 /// The built-in atlas, or the deck `--atlas` (checked for its node sets and element shapes).

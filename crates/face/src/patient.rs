@@ -68,6 +68,30 @@ pub struct PatientOptions {
     pub landmark_tolerance: f64,
 }
 
+impl PatientOptions {
+    /// The registrations to try in turn until one gives a valid model after repair: these
+    /// options, then the same lattices five times stiffer, then the stiffer ones without the
+    /// finest lattice, then without the two finest. A finer lattice follows the skin more
+    /// closely but can fold the elements of a model far from the patient.
+    pub fn escalation(&self) -> Vec<PatientOptions> {
+        let e = &self.registration.elastic;
+        let levels = e.spacings.len().min(e.lambda.len());
+        let stiffer = |keep: usize| {
+            let mut o = self.clone();
+            o.registration.elastic.spacings = e.spacings[..keep].to_vec();
+            o.registration.elastic.lambda = e.lambda[..keep].iter().map(|l| 5.0 * l).collect();
+            o
+        };
+        let mut out = vec![self.clone()];
+        for keep in [levels, levels.saturating_sub(1), levels.saturating_sub(2)] {
+            if keep >= 1 {
+                out.push(stiffer(keep));
+            }
+        }
+        out
+    }
+}
+
 impl Default for PatientOptions {
     fn default() -> Self {
         PatientOptions {
