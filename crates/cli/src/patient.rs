@@ -24,9 +24,10 @@ use maxillo_io::vtu::Values;
 use maxillo_registration::scaled_jacobian;
 use serde_json::{json, Value};
 
-use crate::ct::{self, SurfacesArgs, Timings};
+use crate::ct::{self, SurfacesArgs};
 use crate::output;
 use crate::progress::Progress;
+use crate::progress::Timings;
 use crate::render::{self, Caption, View};
 
 #[derive(clap::Args, Debug, Clone)]

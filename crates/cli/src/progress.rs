@@ -1,7 +1,9 @@
 //! Progress display on a terminal (nothing when stderr is redirected).
 
+use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::time::Duration;
+use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -74,5 +76,32 @@ impl Progress {
 impl Drop for Progress {
     fn drop(&mut self) {
         self.finish();
+    }
+}
+
+/// Timings of named phases, seconds.
+#[derive(Default)]
+pub struct Timings(Vec<(String, f64)>);
+
+impl Timings {
+    pub fn time<T>(&mut self, name: &str, progress: &Progress, f: impl FnOnce() -> T) -> T {
+        progress.phase(name);
+        let t = Instant::now();
+        let r = f();
+        self.0.push((name.to_string(), t.elapsed().as_secs_f64()));
+        r
+    }
+    pub fn record(&mut self, name: &str, seconds: f64) {
+        self.0.push((name.to_string(), seconds));
+    }
+    /// The phases by name, seconds rounded to 0.1 ms.
+    pub fn map(&self) -> BTreeMap<String, f64> {
+        self.0
+            .iter()
+            .map(|(k, v)| (k.clone(), (v * 1e4).round() / 1e4))
+            .collect()
+    }
+    pub fn json(&self) -> serde_json::Value {
+        serde_json::json!(self.map())
     }
 }
