@@ -180,9 +180,9 @@ pub fn run(args: &Args) -> Result<()> {
             "ct": ct,
             "patient": {
                 "dir": "patient",
-                "skin_distance_mm": patient["skin_distance_mm"],
-                "skull_distance_mm": patient["skull_distance_mm"],
-                "elements_invalid_after_repair": patient["elements_invalid_after_repair"],
+                "skin_distance_mm": patient.skin_distance_mm,
+                "skull_distance_mm": patient.skull_distance_mm,
+                "elements_invalid_after_repair": patient.elements_invalid_after_repair,
             },
             "surgery": {
                 "dir": "surgery",

@@ -173,10 +173,10 @@ pub fn run(cmd: &Command) -> Result<()> {
             let s = crate::patient::run(a)?;
             println!(
                 "face match: skin nodes to the CT skin mean {:.3} mm (p95 {:.3}), bone nodes to the skull mean {:.3} mm; {} invalid elements after repair",
-                s["skin_distance_mm"]["mean"].as_f64().unwrap_or(f64::NAN),
-                s["skin_distance_mm"]["p95"].as_f64().unwrap_or(f64::NAN),
-                s["skull_distance_mm"]["mean"].as_f64().unwrap_or(f64::NAN),
-                s["elements_invalid_after_repair"]
+                s.skin_distance_mm.map_or(f64::NAN, |d| d.mean),
+                s.skin_distance_mm.map_or(f64::NAN, |d| d.p95),
+                s.skull_distance_mm.map_or(f64::NAN, |d| d.mean),
+                s.elements_invalid_after_repair
             );
             Ok(())
         }

@@ -101,7 +101,4 @@ impl Timings {
             .map(|(k, v)| (k.clone(), (v * 1e4).round() / 1e4))
             .collect()
     }
-    pub fn json(&self) -> serde_json::Value {
-        serde_json::json!(self.map())
-    }
 }

@@ -44,6 +44,7 @@ use maxillo_registration::{
 use serde::Serialize;
 
 mod profile;
+pub mod quality;
 
 pub use profile::{
     features, head_profile, match_profiles, mesh_profile, pair_by_features, Features, Profile,
@@ -194,6 +195,8 @@ pub enum PatientError {
         value: f64,
         expected: &'static str,
     },
+    #[error("no registration gave a valid patient model ({tries} tries, each leaving inverted elements after repair)")]
+    NoValidModel { tries: usize },
     #[error(transparent)]
     Registration(#[from] MatchError),
 }
@@ -534,4 +537,105 @@ fn profile_pairs(
             weight: w,
         })
         .collect()
+}
+
+/// The model to match: the generic atlas (its muscles, landmarks and load step are carried
+/// over) or any deck of hexahedra and wedges with the node sets `SKIN` and `SKULL_FIXED`.
+#[derive(Debug, Clone, Copy)]
+pub enum Subject<'a> {
+    Atlas(&'a Atlas),
+    Deck(&'a Model),
+}
+
+impl Subject<'_> {
+    /// The finite-element model being matched.
+    pub fn model(&self) -> &Model {
+        match self {
+            Subject::Atlas(at) => &at.model,
+            Subject::Deck(m) => m,
+        }
+    }
+}
+
+/// One registration of [`match_until_valid`]: its B-spline levels and what it left.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Attempt {
+    pub spacings_mm: Vec<f64>,
+    pub lambda: Vec<f64>,
+    pub invalid_elements_after_repair: usize,
+    /// Wall-clock time of the try, s.
+    #[serde(skip)]
+    pub seconds: f64,
+}
+
+/// A valid patient model and how it was reached.
+#[derive(Debug, Clone)]
+pub struct ValidMatch {
+    pub model: Model,
+    /// The moved atlas (for [`Subject::Atlas`]).
+    pub atlas: Option<Atlas>,
+    /// The generic head's landmarks mapped to the patient (atlas only; else empty).
+    pub landmarks: BTreeMap<String, [f64; 3]>,
+    pub report: MatchReport,
+    /// Per node, the distance to its target surface ([`quality::node_distances`]).
+    pub distances: Vec<f64>,
+    pub attempts: Vec<Attempt>,
+}
+
+/// Matches `subject` to the skin and skull surfaces with the default options, and with
+/// stiffer and coarser ones ([`PatientOptions::escalation`]) while elements stay inverted
+/// after repair; `start` (from landmarks) replaces the automatic initial alignment.
+///
+/// # Errors
+/// As [`match_model`], and [`PatientError::NoValidModel`] when every try leaves inverted
+/// elements.
+pub fn match_until_valid(
+    subject: Subject,
+    skin: &TriMesh,
+    skull: &TriMesh,
+    start: Option<Similarity>,
+) -> Result<ValidMatch, PatientError> {
+    let mut attempts = Vec::new();
+    for mut options in PatientOptions::default().escalation() {
+        options.registration.initial = start;
+        let t = std::time::Instant::now();
+        let (model, atlas, landmarks, report, group_nodes) = match subject {
+            Subject::Atlas(at) => {
+                let p = match_atlas(at, skin, skull, &options)?;
+                (
+                    p.atlas.model.clone(),
+                    Some(p.atlas),
+                    p.landmarks,
+                    p.report,
+                    p.group_nodes,
+                )
+            }
+            Subject::Deck(model) => {
+                let fibres = quality::deck_fibres(model);
+                let m = match_model(model, &fibres, skin, skull, &options, None)?;
+                (m.model, None, BTreeMap::new(), m.report, m.group_nodes)
+            }
+        };
+        let invalid = quality::invalid_elements(&model);
+        attempts.push(Attempt {
+            spacings_mm: options.registration.elastic.spacings.clone(),
+            lambda: options.registration.elastic.lambda.clone(),
+            invalid_elements_after_repair: invalid,
+            seconds: t.elapsed().as_secs_f64(),
+        });
+        if invalid == 0 {
+            let distances = quality::node_distances(&model, &report.groups, &group_nodes);
+            return Ok(ValidMatch {
+                model,
+                atlas,
+                landmarks,
+                report,
+                distances,
+                attempts,
+            });
+        }
+    }
+    Err(PatientError::NoValidModel {
+        tries: attempts.len(),
+    })
 }
