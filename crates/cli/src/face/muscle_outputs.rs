@@ -1,6 +1,19 @@
 //! What `face muscle` writes: the VTU, the displacements, the pictures and summary.json.
 
-use super::*;
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use maxillo_face::atlas::AtlasParams;
+use maxillo_face::contraction::{MuscleRun, MuscleSolution};
+use maxillo_face::muscles;
+use serde_json::json;
+
+use super::pictures::{caption, profile_of_moving_side, save, surface, Surface};
+use crate::output;
+use crate::render::View;
+use crate::results;
+use crate::solve;
 use maxillo_fem::solve::analysis::IncrementLog;
 
 /// Writes the muscle solve's VTU, displacements, pictures and summary.json; returns the
@@ -186,4 +199,9 @@ fn solver_summary(solution: &MuscleSolution) -> (&'static str, serde_json::Value
             )
         }
     }
+}
+
+/// The per-vertex scalars of a surface (empty when uncoloured).
+fn mag_of(s: &Surface) -> Vec<f64> {
+    s.scalars.clone().unwrap_or_default()
 }

@@ -1,7 +1,12 @@
 //! The face commands' pictures: element-face surfaces, captions (title, view, colour bar,
 //! legend) and the atlas renders.
 
-use super::*;
+use std::path::Path;
+
+use anyhow::Result;
+use maxillo_face::atlas::Atlas;
+
+use crate::render::{self, Caption, View};
 
 /// Surface for the renderer: vertices, triangles, the element edges, optional per-vertex
 /// scalars.
