@@ -13,16 +13,16 @@ mod osteotomy;
 mod output;
 mod patient;
 mod planner;
-mod plot;
 mod progress;
-mod render;
 mod results;
 mod solve;
+mod view;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use view::{plot, render};
 
 /// maxillo: predicts what maxillofacial surgery does to a patient with finite-element models.
 ///

@@ -15,13 +15,14 @@ use maxillo_airway::simulate::Setup;
 use maxillo_airway::{Command as Breath, Geometry};
 use maxillo_fem::time::Method;
 
+mod outputs;
 mod pcrit;
 mod ranges;
 mod simulate;
 mod sweep;
 
 pub use pcrit::PcritArgs;
-use ranges::{check_model_ranges, check_pressure, in_range};
+use ranges::{check_model_ranges, check_pressure, check_time_scale, in_range};
 pub use simulate::SimulateArgs;
 pub use sweep::{SweepArgs, SweepSummary};
 

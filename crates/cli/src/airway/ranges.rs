@@ -94,3 +94,14 @@ pub(super) fn check_pressure(flag: &str, p: f64) -> Result<()> {
         "Pa; breathing pressure drops are tens to thousands of Pa",
     )
 }
+
+/// The time scale of a breath: 1 is the paper's 0.25 s, 10 the physical breath.
+pub(super) fn check_time_scale(time_scale: f64) -> Result<()> {
+    in_range(
+        "--time-scale",
+        time_scale,
+        0.01,
+        100.0,
+        "1 is the paper's 0.25 s breath",
+    )
+}

@@ -10,7 +10,7 @@ use maxillo_airway::Command as Breath;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::{check_model_ranges, check_pressure, in_range, setup_of, ModelArgs};
+use super::{check_model_ranges, check_pressure, check_time_scale, setup_of, ModelArgs};
 use crate::output;
 use crate::plot::{self, Curve};
 
@@ -94,13 +94,7 @@ pub(super) fn sweep_command(a: &SweepArgs) -> Result<SweepSummary> {
     if a.pmax.is_empty() || a.young.is_empty() {
         bail!("--pmax and --young need at least one value each");
     }
-    in_range(
-        "--time-scale",
-        a.time_scale,
-        0.01,
-        100.0,
-        "1 is the paper's 0.25 s breath",
-    )?;
+    check_time_scale(a.time_scale)?;
     for &p in &a.pmax {
         check_pressure("--pmax", p)?;
     }

@@ -16,6 +16,7 @@ use maxillo_imaging::TriMesh;
 
 use crate::output::write_atomic;
 
+mod args;
 mod demo;
 mod phantom;
 mod surfaces;

@@ -20,8 +20,8 @@ use crate::progress::{Progress, Timings};
 pub enum SurfaceSource {
     /// Extracted from the CT.
     Ct {
-        skin: SurfaceInfo,
-        skull: SurfaceInfo,
+        skin: Box<SurfaceInfo>,
+        skull: Box<SurfaceInfo>,
     },
     /// Read from `--skin` and `--skull`.
     Files {
@@ -71,8 +71,8 @@ pub(super) fn target_surfaces(
         };
         let (_, skin, skull) = ct::read_and_extract(&sa, times, progress)?;
         let info = SurfaceSource::Ct {
-            skin: skin.info,
-            skull: skull.info,
+            skin: Box::new(skin.info),
+            skull: Box::new(skull.info),
         };
         return Ok((skin.mesh, skull.mesh, info));
     }
