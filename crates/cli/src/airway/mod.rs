@@ -22,7 +22,7 @@ mod simulate;
 mod sweep;
 
 pub use pcrit::PcritArgs;
-use ranges::{check_model_ranges, check_pressure, check_time_scale, in_range};
+use ranges::{check_model_ranges, check_pressure, check_time_scale};
 pub use simulate::SimulateArgs;
 pub use sweep::{SweepArgs, SweepSummary};
 
