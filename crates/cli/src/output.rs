@@ -62,6 +62,9 @@ pub fn ensure_dir(dir: &Path) -> Result<()> {
 static ACTIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 /// What the process is doing, for the message an interrupt prints.
 static PHASE: Mutex<String> = Mutex::new(String::new());
+/// The staging folders being written and the folders they become: JSON written meanwhile
+/// names the final folder, never a temporary one.
+static RENAMES: Mutex<Vec<(String, String)>> = Mutex::new(Vec::new());
 static COUNTER: AtomicU64 = AtomicU64::new(0);
 
 /// Names the phase now running, for the message an interrupt prints.
@@ -170,6 +173,9 @@ impl Staged {
         if let Ok(mut a) = ACTIVE.lock() {
             a.push(work.clone());
         }
+        if let Ok(mut r) = RENAMES.lock() {
+            r.push((work.display().to_string(), target.display().to_string()));
+        }
         let staged = Staged {
             target,
             work,
@@ -232,6 +238,10 @@ impl Staged {
     fn forget(&self) {
         if let Ok(mut a) = ACTIVE.lock() {
             a.retain(|d| d != &self.work);
+        }
+        let work = self.work.display().to_string();
+        if let Ok(mut r) = RENAMES.lock() {
+            r.retain(|(w, _)| w != &work);
         }
     }
 }
@@ -430,11 +440,18 @@ pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// Writes pretty JSON whole or not at all.
 pub fn write_json<T: serde::Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
-    write_atomic(path, |w| {
-        serde_json::to_writer_pretty(&mut *w, value)?;
-        w.write_all(b"\n")?;
-        Ok(())
-    })
+    let mut text = serde_json::to_string_pretty(value)?;
+    if let Ok(renames) = RENAMES.lock() {
+        let escaped = |p: &str| serde_json::to_string(p).map(|q| q[1..q.len() - 1].to_string());
+        for (work, target) in renames.iter().rev() {
+            let (work, target) = (escaped(work)?, escaped(target)?);
+            if text.contains(&work) {
+                text = text.replace(&work, &target);
+            }
+        }
+    }
+    text.push('\n');
+    write_bytes(path, text.as_bytes())
 }
 
 #[cfg(test)]
@@ -449,6 +466,21 @@ mod tests {
         let stage = Staged::begin(target)?;
         work(stage.path())?;
         stage.commit()
+    }
+
+    #[test]
+    fn json_written_while_staging_names_the_final_folder() {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("run");
+        let stage = Staged::begin(&out).unwrap();
+        let input = stage.path().join("ct").join("head.nii.gz");
+        let v = serde_json::json!({ "ct": input.display().to_string() });
+        write_json(&stage.path().join("summary.json"), &v).unwrap();
+        stage.commit().unwrap();
+        let text = fs::read_to_string(out.join("summary.json")).unwrap();
+        let want = out.join("ct").join("head.nii.gz").display().to_string();
+        assert!(text.contains(&want), "{text}");
+        assert!(!text.contains("maxillo-partial"), "{text}");
     }
 
     #[test]
