@@ -14,48 +14,21 @@ use std::collections::BTreeMap;
 use maxillo_fem::element::stiffness::check_jacobian;
 use maxillo_fem::element::Shape;
 use maxillo_fem::model::Model;
+use maxillo_geometry::vec3::{det3, normalize, sub};
+use maxillo_registration::CellKind;
 use serde::Serialize;
 
-/// Corner edges (three neighbours per corner, right-handed) of the linear solids.
+/// Corner edges (three neighbours per corner, right-handed) of the solids: the
+/// hexahedron's and the wedge's are Mesh-Matching's cell tables (the quadratic elements'
+/// corners come first, so the same tables serve them).
 fn corner_edges(shape: Shape) -> &'static [[usize; 4]] {
     match shape {
-        Shape::Hex8 | Shape::Hex20 => &[
-            [0, 1, 3, 4],
-            [1, 2, 0, 5],
-            [2, 3, 1, 6],
-            [3, 0, 2, 7],
-            [4, 7, 5, 0],
-            [5, 4, 6, 1],
-            [6, 5, 7, 2],
-            [7, 6, 4, 3],
-        ],
-        Shape::Wedge6 | Shape::Wedge15 => &[
-            [0, 1, 2, 3],
-            [1, 2, 0, 4],
-            [2, 0, 1, 5],
-            [3, 5, 4, 0],
-            [4, 3, 5, 1],
-            [5, 4, 3, 2],
-        ],
+        Shape::Hex8 | Shape::Hex20 => CellKind::Hex8.corner_edges(),
+        Shape::Wedge6 | Shape::Wedge15 => CellKind::Wedge6.corner_edges(),
         Shape::Tet4 | Shape::Tet10 => &[[0, 1, 2, 3], [1, 2, 0, 3], [2, 0, 1, 3], [3, 0, 2, 1]],
         // Plane elements have no corner frames of three edges.
         Shape::Tri3 | Shape::Tri6 | Shape::Quad4 | Shape::Quad8 => &[],
     }
-}
-
-fn unit(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    let v = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    if n > 0.0 {
-        [v[0] / n, v[1] / n, v[2] / n]
-    } else {
-        [0.0; 3]
-    }
-}
-
-fn det(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
-    a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
-        + a[2] * (b[0] * c[1] - b[1] * c[0])
 }
 
 /// The smallest corner scaled Jacobian of an element (corner nodes of `coords`); 1 for
@@ -68,11 +41,8 @@ pub fn corner_scaled_jacobian(shape: Shape, coords: &[[f64; 3]]) -> f64 {
     table
         .iter()
         .map(|&[c, a, b, d]| {
-            det(
-                unit(coords[c], coords[a]),
-                unit(coords[c], coords[b]),
-                unit(coords[c], coords[d]),
-            )
+            let edge = |o: usize| normalize(sub(coords[o], coords[c]));
+            det3(edge(a), edge(b), edge(d))
         })
         .fold(f64::INFINITY, f64::min)
 }

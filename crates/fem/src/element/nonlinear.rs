@@ -38,7 +38,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 use thiserror::Error;
 
 use super::stiffness::{self, pressure_basis, pressure_functions, ElementError};
-use super::{shape, Analysis, ElementType, Shape, Technique};
+use super::{Analysis, ElementType, Shape, Technique};
 use crate::material::hyperelastic::{
     inverse_spd, to_voigt, voigt_outer, voigt_sym_product, Hyperelastic, InitialModuli,
     StressTangent, Volumetric,
@@ -233,39 +233,9 @@ fn reference(
     let dpn = kind.dofs_per_node();
     let hybrid = kind.technique == Technique::Hybrid;
     let np = if hybrid { pressure_functions(shape) } else { 0 };
-    let mut centre = [0.0; 3];
-    for p in coords {
-        for k in 0..3 {
-            centre[k] += p[k] / coords.len() as f64;
-        }
-    }
-    let size = coords
-        .iter()
-        .map(|p| {
-            ((p[0] - centre[0]).powi(2) + (p[1] - centre[1]).powi(2) + (p[2] - centre[2]).powi(2))
-                .sqrt()
-        })
-        .fold(0.0f64, f64::max)
-        .max(1e-300);
+    let (centre, size) = stiffness::centre_and_size(coords);
     let centre_jacobian = if kind.technique == Technique::Incompatible {
-        let (_, dn) = shape::values_and_derivatives(shape, [0.0; 3]);
-        let mut j = Matrix3::zeros();
-        for (d, x) in dn.iter().zip(coords) {
-            for r in 0..dim {
-                for c in 0..dim {
-                    j[(r, c)] += d[r] * x[c];
-                }
-            }
-        }
-        if dim == 2 {
-            j[(2, 2)] = 1.0;
-        }
-        let det0 = j.determinant();
-        let inv = j.try_inverse().ok_or(ElementError::NonPositiveJacobian {
-            det: det0,
-            location: "element centre".into(),
-        })?;
-        Some((inv, det0))
+        Some(stiffness::centre_jacobian(shape, coords)?)
     } else {
         None
     };
@@ -273,14 +243,8 @@ fn reference(
     for q in quadrature::stiffness_rule(shape) {
         let pg = stiffness::point_geometry(shape, coords, q.xi, q.weight, thickness)?;
         let mut grads = pg.dndx.clone();
-        if let Some((j0inv, det0)) = &centre_jacobian {
-            let scale = det0 / pg.detj;
-            for k in 0..dim {
-                let mut dnat = Vector3::zeros();
-                dnat[k] = -2.0 * q.xi[k];
-                let d = j0inv * dnat * scale;
-                grads.push([d[0], d[1], if dim == 2 { 0.0 } else { d[2] }]);
-            }
+        if let Some(c) = &centre_jacobian {
+            grads.extend(stiffness::bubble_gradients(c, pg.detj, q.xi, dim));
         }
         let psi = if hybrid {
             pressure_basis(np, &pg.x, &centre, size)

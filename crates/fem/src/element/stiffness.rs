@@ -64,6 +64,69 @@ fn jacobian(dn: &[[f64; 3]], coords: &[[f64; 3]], dim: usize) -> Matrix3<f64> {
     j
 }
 
+/// The centroid of an element's nodes and its size (largest node distance from it), the
+/// frame of the hybrid pressure basis.
+pub(crate) fn centre_and_size(coords: &[[f64; 3]]) -> ([f64; 3], f64) {
+    let mut centre = [0.0; 3];
+    for p in coords {
+        for k in 0..3 {
+            centre[k] += p[k] / coords.len() as f64;
+        }
+    }
+    let size = coords
+        .iter()
+        .map(|p| {
+            ((p[0] - centre[0]).powi(2) + (p[1] - centre[1]).powi(2) + (p[2] - centre[2]).powi(2))
+                .sqrt()
+        })
+        .fold(0.0f64, f64::max)
+        .max(1e-300);
+    (centre, size)
+}
+
+/// The inverse Jacobian at the element centre and its determinant det J0 (the frame of the
+/// incompatible modes).
+///
+/// # Errors
+/// [`ElementError::NonPositiveJacobian`] when J0 is singular.
+pub(crate) fn centre_jacobian(
+    shape: Shape,
+    coords: &[[f64; 3]],
+) -> Result<(Matrix3<f64>, f64), ElementError> {
+    let (_, dn) = shape::values_and_derivatives(shape, [0.0; 3]);
+    let j0 = jacobian(&dn, coords, shape.dim());
+    let det0 = j0.determinant();
+    let inv = j0
+        .try_inverse()
+        .ok_or_else(|| ElementError::NonPositiveJacobian {
+            det: det0,
+            location: "element centre".into(),
+        })?;
+    Ok((inv, det0))
+}
+
+/// Physical gradients of the incompatible modes `1 - xi_k^2` at `xi`, with Taylor's
+/// correction det J0 / det J (the modes then integrate to zero, so the element passes the
+/// patch test on distorted meshes; CalculiX's C3D8I omits it: the two agree exactly on
+/// parallelepipeds, where det J is constant).
+pub(crate) fn bubble_gradients(
+    centre: &(Matrix3<f64>, f64),
+    detj: f64,
+    xi: [f64; 3],
+    dim: usize,
+) -> Vec<[f64; 3]> {
+    let (j0inv, det0) = centre;
+    let scale = det0 / detj;
+    (0..dim)
+        .map(|k| {
+            let mut dnat = Vector3::zeros();
+            dnat[k] = -2.0 * xi[k];
+            let d = j0inv * dnat * scale;
+            [d[0], d[1], if dim == 2 { 0.0 } else { d[2] }]
+        })
+        .collect()
+}
+
 /// Evaluates the geometry at a natural point.
 ///
 /// # Errors
@@ -196,22 +259,7 @@ impl StrainOperator {
             Technique::Hybrid => {
                 let np = pressure_functions(kind.shape);
                 let nd = coords.len() * dpn;
-                let mut centre = [0.0; 3];
-                for p in coords {
-                    for k in 0..3 {
-                        centre[k] += p[k] / coords.len() as f64;
-                    }
-                }
-                let size = coords
-                    .iter()
-                    .map(|p| {
-                        ((p[0] - centre[0]).powi(2)
-                            + (p[1] - centre[1]).powi(2)
-                            + (p[2] - centre[2]).powi(2))
-                        .sqrt()
-                    })
-                    .fold(0.0f64, f64::max)
-                    .max(1e-300);
+                let (centre, size) = centre_and_size(coords);
                 let mut m = DMatrix::<f64>::zeros(np, np);
                 let mut g = DMatrix::<f64>::zeros(np, nd);
                 for q in quadrature::stiffness_rule(kind.shape) {
@@ -237,17 +285,7 @@ impl StrainOperator {
                 op.projection = Some((minv * g, centre, size));
             }
             Technique::Incompatible => {
-                let dim = kind.shape.dim();
-                let (_, dn) = shape::values_and_derivatives(kind.shape, [0.0; 3]);
-                let j0 = jacobian(&dn, coords, dim);
-                let det0 = j0.determinant();
-                let inv = j0
-                    .try_inverse()
-                    .ok_or_else(|| ElementError::NonPositiveJacobian {
-                        det: det0,
-                        location: "element centre".into(),
-                    })?;
-                op.centre_jacobian = Some((inv, det0));
+                op.centre_jacobian = Some(centre_jacobian(kind.shape, coords)?);
             }
         }
         Ok(op)
@@ -295,20 +333,9 @@ impl StrainOperator {
         }
         let ni = self.internal_dofs();
         let mut g = DMatrix::zeros(6, ni);
-        if let Some((j0inv, det0)) = &self.centre_jacobian {
+        if let Some(centre) = &self.centre_jacobian {
             let dim = self.kind.shape.dim();
-            // Taylor's correction (det J0 / det J) makes the modes integrate to zero, so the
-            // element passes the patch test on distorted meshes. CalculiX's C3D8I omits it:
-            // the two agree exactly on parallelepipeds (constant det J).
-            let scale = det0 / pg.detj;
-            let mut dphi = Vec::with_capacity(dim);
-            for k in 0..dim {
-                let mut dnat = Vector3::zeros();
-                dnat[k] = -2.0 * xi[k];
-                let d = j0inv * dnat * scale;
-                dphi.push([d[0], d[1], if dim == 2 { 0.0 } else { d[2] }]);
-            }
-            g = b_matrix(&dphi, dim);
+            g = b_matrix(&bubble_gradients(centre, pg.detj, xi, dim), dim);
         }
         Ok((b, g, pg))
     }
