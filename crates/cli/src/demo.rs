@@ -15,7 +15,8 @@
 //! 6. The airway (`DIR/airway/`): the velum coupled to the airflow over a breath, for
 //!    pmax = 200, 400, 800 Pa and E = 5, 10, 20 kPa (the paper's Figures 11-12).
 //!
-//! Every part writes its own summary.json; `DIR/summary.json` collects the headline numbers.
+//! Every part writes its own summary.json; `DIR/summary.json` collects the headline numbers
+//! and `DIR/report.html` shows every stage on one self-contained page (`maxillo report`).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -196,6 +197,7 @@ pub fn run(args: &Args) -> Result<()> {
         "wall_time_s": t0.elapsed().as_secs_f64(),
     });
     output::write_json(&args.out.join("summary.json"), &summary)?;
+    crate::report::write(&args.out)?;
     eprintln!("maxillo demo: done in {:.1} s", t0.elapsed().as_secs_f64());
     Ok(())
 }

@@ -16,13 +16,14 @@ mod planner;
 mod plot;
 mod progress;
 mod render;
+mod report;
 mod results;
 mod solve;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 /// maxillo: predicts what maxillofacial surgery does to a patient with finite-element models.
 ///
@@ -35,6 +36,10 @@ struct Cli {
     /// ascii (text).
     #[arg(long, global = true, value_enum, default_value_t = VtuFormat::Compressed)]
     vtu: VtuFormat,
+    /// Also write report.html into the output folder: one self-contained page (pictures
+    /// embedded) with what was run, the results and the warnings. See `maxillo report`.
+    #[arg(long, global = true)]
+    report: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -63,6 +68,10 @@ enum Command {
     Airway(airway::Command),
     /// Run the whole pipeline on built-in data.
     Demo(demo::Args),
+    /// Write DIR/report.html, one self-contained page, for an output folder of face match,
+    /// face osteotomy, face muscle, airway simulate/sweep/pcrit, solve or demo (any other
+    /// maxillo folder gets its run, pictures, summary values and warnings).
+    Report(report::Args),
 }
 
 /// The output folder of a command that writes one (`ct phantom` writes files and stages them
@@ -83,6 +92,7 @@ fn out_folder(cmd: &mut Command) -> Option<&mut PathBuf> {
         Command::Airway(airway::Command::Sweep(a)) => Some(&mut a.out),
         Command::Airway(airway::Command::Pcrit(a)) => Some(&mut a.out),
         Command::Demo(a) => Some(&mut a.out),
+        Command::Report(_) => None,
     }
 }
 
@@ -94,21 +104,38 @@ fn dispatch(cmd: &Command) -> anyhow::Result<()> {
         Command::Face(cmd) => face::run(cmd),
         Command::Airway(cmd) => airway::run(cmd),
         Command::Demo(args) => demo::run(args),
+        Command::Report(args) => report::run(args),
     }
 }
 
 /// Runs the command into a staging folder and puts it in place of `--out` when complete.
-fn run(mut command: Command) -> anyhow::Result<()> {
+/// Every output folder gets `run.json` (what was run); with `--report` also `report.html`,
+/// written before the folder is put in place (`demo` writes its own).
+fn run(mut command: Command, inv: &report::Invocation) -> anyhow::Result<()> {
     let Some(out) = out_folder(&mut command) else {
+        if inv.report && !matches!(command, Command::Report(_)) {
+            anyhow::bail!(
+                "--report: `{}` writes no output folder to report on",
+                inv.command
+            );
+        }
         return dispatch(&command);
     };
     let target = out.clone();
     let stage = output::Staged::begin(&target)?;
     *out = stage.path().to_path_buf();
+    report::record(stage.path(), inv).map_err(|e| stage.rename_error(e))?;
     match dispatch(&command) {
         Ok(()) => {
+            if inv.report {
+                report::write(stage.path()).map_err(|e| stage.rename_error(e))?;
+            }
             stage.commit()?;
             eprintln!("wrote {}", output::describe_folder(&target));
+            let page = target.join(report::REPORT_HTML);
+            if page.is_file() {
+                eprintln!("report: open {} in a browser", page.display());
+            }
             Ok(())
         }
         Err(e) if e.is::<output::KeptFailure>() => {
@@ -124,13 +151,27 @@ fn run(mut command: Command) -> anyhow::Result<()> {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let matches = Cli::command().get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+    let mut words = Vec::new();
+    let mut m = &matches;
+    while let Some((name, sub)) = m.subcommand() {
+        words.push(name);
+        m = sub;
+    }
+    let inv = report::Invocation {
+        argv: std::env::args_os()
+            .map(|a| a.to_string_lossy().into_owned())
+            .collect(),
+        command: words.join(" "),
+        report: cli.report,
+    };
     results::set_vtu_encoding(match cli.vtu {
         VtuFormat::Compressed => maxillo_io::vtu::Encoding::Compressed,
         VtuFormat::Ascii => maxillo_io::vtu::Encoding::Ascii,
     });
     output::install_interrupt_handler();
-    let result = run(cli.command);
+    let result = run(cli.command, &inv);
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {

@@ -536,6 +536,7 @@ fn write(out: &Path, atlas: &Atlas, surgery: &SurgeryModel, p: &Prediction) -> R
         "clinical_check": check,
         "landmarks": p.landmarks.iter().map(|l| json!({"name": l.name, "kind": l.kind, "position": l.position, "displacement": l.displacement, "magnitude": l.magnitude()})).collect::<Vec<_>>(),
         "max_displacement_mm": umax,
+        "profile_view": crate::face::view_name(side),
         "nodes": coords.len(),
         "elements": model.mesh.elements.len(),
         "solver": p.solve,

@@ -158,6 +158,7 @@ pub fn run(a: &MatchArgs) -> Result<Value> {
         "elements_invalid_before_repair": report["repair"]["invalid_before"],
         "elements_invalid_after_repair": invalid_after,
         "min_scaled_jacobian": { "atlas": atlas_min_sj, "patient": patient_min_sj },
+        "scaled_jacobians": scaled_jacobians(&patient_model),
         "registration": report,
         "attempts": attempts,
         "outputs": ["patient.inp", "patient.vtu", "landmarks.json", "patient_front.png", "patient_profile.png", "summary.json"],

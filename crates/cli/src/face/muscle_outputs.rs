@@ -136,6 +136,7 @@ pub(super) fn write_muscle_outputs(
         "nodes": model.mesh.num_nodes(),
         "max_displacement": umax,
         "max_displacement_node": node,
+        "profile_view": crate::face::view_name(side),
         "landmarks": marks,
         "solver": solver,
         "small_strain_check": small_strain,
