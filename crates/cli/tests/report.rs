@@ -308,3 +308,68 @@ fn the_strict_parser_catches_bad_html() {
         .one("<html><body><p>unclosed <b>bold</p></div>");
     assert!(!dom.errors.borrow().is_empty());
 }
+
+#[test]
+fn muscle_sweep_and_pcrit_reports() {
+    let tmp = tempfile::tempdir().unwrap();
+    let muscle = tmp.path().join("muscle");
+    ok(&maxillo(&[
+        "face",
+        "muscle",
+        "--muscle",
+        "zygomaticus-major-left",
+        "--force",
+        "1",
+        "--out",
+        p(&muscle),
+        "--report",
+    ]));
+    let (dom, html) = check_page(&muscle.join("report.html"));
+    assert_eq!(pictures(&all(&dom)), 4);
+    assert!(html.contains("from the patient&#39;s left") && html.contains("deformation scale 1"));
+    assert!(
+        html.contains("small-strain theory"),
+        "the summary's warnings"
+    );
+
+    let sweep = tmp.path().join("sweep");
+    let args = ["airway", "sweep", "--pmax", "200,800", "--young", "10000"];
+    ok(&maxillo(
+        &[&args[..], &["--out", p(&sweep), "--report"]].concat(),
+    ));
+    let (dom, html) = check_page(&sweep.join("report.html"));
+    assert_eq!(pictures(&all(&dom)), 2);
+    assert!(html.contains("FLI") && html.contains("airway sweep"));
+
+    let pcrit = tmp.path().join("pcrit");
+    ok(&maxillo(&["airway", "pcrit", "--out", p(&pcrit)]));
+    ok(&maxillo(&["report", p(&pcrit)]));
+    let (_, html) = check_page(&pcrit.join("report.html"));
+    assert!(html.contains("Pcrit") && html.contains("obstructive sleep apnea"));
+    assert!(html.contains("clinical CPAP 4 ..= 20 cmH2O"));
+}
+
+/// The whole demo (about 20 s): one page with a section per stage, the patient model's
+/// quality histogram among them. `cargo test --release -p maxillo --test report -- --ignored`
+#[test]
+#[ignore = "runs the whole demo pipeline (about 20 s)"]
+fn the_demo_writes_one_report_for_every_stage() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("demo-out");
+    let o = maxillo(&["demo", "--out", p(&out)]);
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("report.html in a browser"));
+    let (dom, html) = check_page(&out.join("report.html"));
+    assert!(pictures(&all(&dom)) >= 20);
+    for stage in [
+        "Stage 1", "Stage 2", "Stage 3", "Stage 4a", "Stage 4b", "Stage 6",
+    ] {
+        assert!(html.contains(stage), "{stage}");
+    }
+    assert!(html.contains("scaled Jacobian of each element"));
+    assert!(html.contains("Distance to the CT surfaces"));
+    assert!(
+        !html.contains("report: the picture"),
+        "a picture is missing"
+    );
+}

@@ -197,12 +197,22 @@ pub fn pcrit(page: &mut Page, ctx: &Ctx, s: &Value) {
     );
     let pcrit = r["pcrit_cmh2o"].as_f64();
     let pcrit_class = match pcrit {
-        Some(p) if (apnea.0..=apnea.1).contains(&p) => {
-            ("in the sleep-apnea range".to_string(), "outside")
-        }
-        Some(p) if p <= normal + 5.0 => ("near normal subjects".to_string(), "inside"),
-        Some(_) => ("between normal and apnea".to_string(), ""),
-        None => ("the channel stays open".to_string(), "inside"),
+        Some(p) if (apnea.0..=apnea.1).contains(&p) => (
+            "inside the obstructive sleep apnea range".to_string(),
+            "outside",
+        ),
+        Some(p) if p > apnea.1 => (
+            "above the obstructive sleep apnea range".to_string(),
+            "outside",
+        ),
+        Some(_) => (
+            "below 0 cmH2O: open at atmospheric pressure, as in normal subjects".to_string(),
+            "inside",
+        ),
+        None => (
+            "the channel stays open down to -100 kPa".to_string(),
+            "inside",
+        ),
     };
     let cpap = r["cpap_cmh2o"].as_f64();
     let (cv, cc) = verdict(cpap, CPAP_CLINICAL_CMH2O.0, CPAP_CLINICAL_CMH2O.1);

@@ -70,6 +70,18 @@ pub fn num(v: f64) -> String {
     }
 }
 
+/// A JSON object as `key: value; ...` (any other value as [`text`]).
+pub fn pairs(v: &Value) -> String {
+    match v.as_object() {
+        Some(map) => map
+            .iter()
+            .map(|(k, x)| format!("{k}: {}", text(x)))
+            .collect::<Vec<_>>()
+            .join("; "),
+        None => text(v),
+    }
+}
+
 /// A JSON value as one line of text (strings without quotes, numbers by [`num`]).
 pub fn text(v: &Value) -> String {
     match v {
@@ -88,6 +100,8 @@ pub fn text(v: &Value) -> String {
 #[derive(Debug, Default)]
 pub struct Page {
     body: String,
+    /// How far below the top headings go: 1 inside a demo stage (its h2 becomes h3).
+    pub depth: usize,
     /// Warnings from the results and the report itself, shown in one place at the top.
     pub warnings: Vec<String>,
 }
@@ -99,11 +113,13 @@ impl Page {
     }
 
     pub fn h2(&mut self, title: &str) {
-        let _ = writeln!(self.body, "<h2>{}</h2>", esc(title));
+        let n = 2 + self.depth;
+        let _ = writeln!(self.body, "<h{n}>{}</h{n}>", esc(title));
     }
 
     pub fn h3(&mut self, title: &str) {
-        let _ = writeln!(self.body, "<h3>{}</h3>", esc(title));
+        let n = (3 + self.depth).min(6);
+        let _ = writeln!(self.body, "<h{n}>{}</h{n}>", esc(title));
     }
 
     pub fn para(&mut self, s: &str) {

@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use serde_json::Value;
 
-use html::{esc, text, Page};
+use html::{esc, pairs, text, Page};
 pub use run_info::{record, Invocation};
 
 /// The file a report is written to.
@@ -151,7 +151,7 @@ fn run_section(page: &mut Page, run: Option<&Value>, summary: &Value) {
     let units = summary
         .get("units")
         .filter(|u| !u.is_null())
-        .map(text)
+        .map(pairs)
         .or_else(|| run.map(|r| text(&r["units"])))
         .unwrap_or_else(|| "not recorded".into());
     let Some(run) = run else {
@@ -166,10 +166,19 @@ fn run_section(page: &mut Page, run: Option<&Value>, summary: &Value) {
         );
         return;
     };
+    // The program by its name, not the path it was started from.
     let argv: Vec<String> = run["argv"]
         .as_array()
         .map(|a| a.iter().map(text).collect())
         .unwrap_or_default();
+    let argv: Vec<String> = argv
+        .iter()
+        .enumerate()
+        .map(|(i, a)| match Path::new(a).file_name() {
+            Some(name) if i == 0 => name.to_string_lossy().into_owned(),
+            _ => a.clone(),
+        })
+        .collect();
     page.raw(&format!(
         "<p>Command line: <code>{}</code></p>\n",
         esc(&argv.join(" "))
@@ -309,7 +318,9 @@ fn demo(page: &mut Page, dir: &Path, summary: &Value) -> Result<()> {
             "slab/result" => "solve".to_string(),
             _ => kind_of(None, &s),
         };
+        page.depth = 1;
         results(page, &stage, sub, &kind, &s);
+        page.depth = 0;
     }
     Ok(())
 }

@@ -224,9 +224,16 @@ pub fn patient(page: &mut Page, ctx: &Ctx, s: &Value) {
             ctx.name("summary.json")
         ));
     } else {
+        // Scaled Jacobians lie in -1 ..= 1; the chart starts at 0 unless an element is
+        // inverted.
+        let lo = if sj.iter().any(|&v| v < 0.0) {
+            -1.0
+        } else {
+            0.0
+        };
         page.raw(&svg::histogram(
             &sj,
-            -1.0,
+            lo,
             1.0,
             20,
             "scaled Jacobian of each element (1 = ideal, <= 0 inverted)",
