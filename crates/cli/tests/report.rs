@@ -265,6 +265,12 @@ fn bad_folders_exit_2_and_write_nothing() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("missing: no such folder"));
     assert!(!missing.exists());
 
+    let file = tmp.path().join("file.txt");
+    std::fs::write(&file, "not a folder").unwrap();
+    let o = maxillo(&["report", p(&file)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("file.txt is a file"));
+
     let empty = tmp.path().join("empty");
     std::fs::create_dir(&empty).unwrap();
     let o = maxillo(&["report", p(&empty)]);

@@ -70,6 +70,12 @@ pub(crate) fn read_json(path: &Path) -> Result<Value> {
 
 /// The summary.json of a folder.
 fn summary_of(dir: &Path) -> Result<Value> {
+    if dir.exists() && !dir.is_dir() {
+        bail!(
+            "{} is a file: `maxillo report` takes the output folder of a maxillo command",
+            dir.display()
+        );
+    }
     if !dir.is_dir() {
         bail!(
             "{}: no such folder; `maxillo report` takes the output folder of a maxillo command",
