@@ -224,12 +224,15 @@ fn report_on_an_airway_simulate_folder() {
     assert!(!out.join("report.html").exists());
     ok(&maxillo(&["report", p(&out)]));
     let (dom, html) = check_page(&out.join("report.html"));
-    let all = all(&dom);
-    assert_eq!(pictures(&all), 3);
+    assert_eq!(pictures(&all(&dom)), 3);
     assert!(html.contains("flow-limitation index") && html.contains("CPAP"));
     assert!(html.contains("4 ..= 20 cmH2O") && html.contains("airway simulate"));
-    // Run again on the same folder: the report is replaced.
+    // A picture gone: the report still comes, and says so among the warnings.
+    std::fs::remove_file(out.join("flow.png")).unwrap();
     ok(&maxillo(&["report", p(&out)]));
+    let (dom, html) = check_page(&out.join("report.html"));
+    assert_eq!(pictures(&all(&dom)), 2);
+    assert!(html.contains("report: the picture flow.png is missing"));
 }
 
 const DECK: &str = "*HEADING\nsix-element bar\n*NODE, NSET=NALL\n\

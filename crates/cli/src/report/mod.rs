@@ -139,6 +139,16 @@ fn build(dir: &Path) -> Result<String> {
 fn results(page: &mut Page, dir: &Path, label: &str, kind: &str, summary: &Value) {
     collect_warnings(page, label, summary);
     let ctx = sections::Ctx { dir, label };
+    for name in summary["outputs"].as_array().into_iter().flatten() {
+        if let Some(name) = name.as_str() {
+            if !dir.join(name).exists() {
+                page.warnings.push(format!(
+                    "report: summary.json lists {} but the folder lacks it",
+                    ctx.name(name)
+                ));
+            }
+        }
+    }
     match kind {
         "face osteotomy" => surgery::osteotomy(page, &ctx, summary),
         "face match" => surgery::patient(page, &ctx, summary),
