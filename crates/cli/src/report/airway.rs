@@ -2,7 +2,7 @@
 
 use serde_json::Value;
 
-use super::html::{num, text, Page};
+use super::html::{num, pairs, text, Page};
 use super::sections::Ctx;
 
 /// Pa per cmH2O.
@@ -153,7 +153,7 @@ pub fn sweep(page: &mut Page, ctx: &Ctx, s: &Value) {
             "pmax (Pa)",
             "E (Pa)",
             "FLI",
-            "0 ..= 1",
+            "FLI within 0 ..= 1",
             "peak flow (L/s)",
             "smallest area (mm^2)",
             "closure",
@@ -162,7 +162,7 @@ pub fn sweep(page: &mut Page, ctx: &Ctx, s: &Value) {
     );
     page.para("FLI = 1 - Phi/Phi_rigid at peak pressure: 0 is no flow limitation (the rigid airway's flow), 1 no flow.");
     page.facts(&[
-        ("inputs", text(&s["inputs"])),
+        ("inputs", pairs(&s["inputs"])),
         ("total time (s)", text(&s["timings_s"]["total"])),
     ]);
     page.h2("Plots");
