@@ -41,6 +41,7 @@ mod atlas;
 mod demo;
 mod muscle;
 mod muscle_outputs;
+mod muscle_summary;
 mod pictures;
 
 pub use atlas::{atlas, AtlasArgs};
@@ -138,10 +139,7 @@ pub fn run(cmd: &Command) -> Result<()> {
             let s = muscle(a)?;
             println!(
                 "face muscle: largest displacement {:.4} mm at node {}; {} nodes, {} elements",
-                s["max_displacement"].as_f64().unwrap_or(f64::NAN),
-                s["max_displacement_node"],
-                s["nodes"],
-                s["elements"]
+                s.max_displacement, s.max_displacement_node, s.nodes, s.elements
             );
             Ok(())
         }

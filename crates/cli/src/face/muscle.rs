@@ -7,9 +7,9 @@ use maxillo_face::atlas::AtlasParams;
 use maxillo_face::contraction::{solve_muscles, Deformation, MuscleRun};
 use maxillo_face::muscles;
 use serde::Deserialize;
-use serde_json::json;
 
 use super::muscle_outputs::write_muscle_outputs;
+use super::muscle_summary::{MeshCheck, MuscleSummary};
 use super::Resolution;
 use crate::output;
 use crate::results;
@@ -115,7 +115,7 @@ fn muscle_inputs(args: &MuscleArgs) -> Result<Vec<(String, f64, f64)>> {
 }
 
 /// `face muscle`: solves and writes; returns the summary.
-pub fn muscle(args: &MuscleArgs) -> Result<serde_json::Value> {
+pub fn muscle(args: &MuscleArgs) -> Result<MuscleSummary> {
     let params = args.resolution.params()?;
     let inputs = muscle_inputs(args)?;
     if !(1..=1000).contains(&args.increments) {
@@ -157,7 +157,7 @@ pub(super) fn mesh_check(
     params: &AtlasParams,
     inputs: &[(String, f64, f64)],
     run: &MuscleRun,
-) -> Result<(serde_json::Value, Option<String>)> {
+) -> Result<(MeshCheck, Option<String>)> {
     let fine = AtlasParams {
         columns: params.columns * 2,
         rows: params.rows * 2,
@@ -174,12 +174,12 @@ pub(super) fn mesh_check(
             100.0 * change
         )
     });
-    let record = json!({
-        "refined_elements": refined.atlas.model.mesh.elements.len(),
-        "max_displacement_mm": coarse_max,
-        "refined_max_displacement_mm": fine_max,
-        "relative_change": change,
-        "mesh_sensitive": warning.is_some(),
-    });
+    let record = MeshCheck {
+        refined_elements: refined.atlas.model.mesh.elements.len(),
+        max_displacement_mm: coarse_max,
+        refined_max_displacement_mm: fine_max,
+        relative_change: change,
+        mesh_sensitive: warning.is_some(),
+    };
     Ok((record, warning))
 }

@@ -7,14 +7,15 @@ use anyhow::{Context, Result};
 use maxillo_face::atlas::AtlasParams;
 use maxillo_face::contraction::{MuscleRun, MuscleSolution};
 use maxillo_face::muscles;
-use serde_json::json;
 
+use super::muscle_summary::{
+    solver_summary, LandmarkMotion, MeshCheck, MuscleLoad, MuscleSummary, MuscleTimes,
+};
 use super::pictures::{caption, profile_of_moving_side, save, surface, Surface};
 use crate::output;
 use crate::render::View;
 use crate::results;
 use crate::solve;
-use maxillo_fem::solve::analysis::IncrementLog;
 
 /// Writes the muscle solve's VTU, displacements, pictures and summary.json; returns the
 /// summary.
@@ -23,8 +24,8 @@ pub(super) fn write_muscle_outputs(
     params: &AtlasParams,
     inputs: &[(String, f64, f64)],
     run: &MuscleRun,
-    mesh: Option<(serde_json::Value, Option<String>)>,
-) -> Result<serde_json::Value> {
+    mesh: Option<(MeshCheck, Option<String>)>,
+) -> Result<MuscleSummary> {
     let t = Instant::now();
     let atlas = &run.atlas;
     let model = &atlas.model;
@@ -112,24 +113,25 @@ pub(super) fn write_muscle_outputs(
                 (0.0, 0u64),
                 |best, (&m, &l)| if m > best.0 { (m, l) } else { best },
             );
-    let mut marks = serde_json::Map::new();
-    for (name, &a) in &atlas.landmarks {
-        marks.insert(
-            name.clone(),
-            json!({
-                "node": model.mesh.node_labels[a],
-                "position": model.mesh.coords[a],
-                "displacement": u3[a],
-                "magnitude": mag[a],
-            }),
-        );
-    }
+    let landmarks = atlas
+        .landmarks
+        .iter()
+        .map(|(name, &a)| {
+            let motion = LandmarkMotion {
+                node: model.mesh.node_labels[a],
+                position: model.mesh.coords[a],
+                displacement: u3[a],
+                magnitude: mag[a],
+            };
+            (name.clone(), motion)
+        })
+        .collect();
     let (analysis, solver) = solver_summary(&run.solution);
     let mut warnings = Vec::new();
-    let mut small_strain = serde_json::Value::Null;
+    let mut small_strain = None;
     if let MuscleSolution::Linear(s) = &run.solution {
         let (check, w) = results::small_strain_warnings(model, &s.u, "face muscle");
-        small_strain = json!(check);
+        small_strain = Some(check);
         warnings.extend(w);
     }
     let (mesh_record, mesh_warning) = mesh.unzip();
@@ -137,69 +139,43 @@ pub(super) fn write_muscle_outputs(
         eprintln!("warning: face muscle: {w}");
         warnings.push(w);
     }
-    let summary = json!({
-        "units": "mm, N, MPa; DICOM LPS coordinates (x left, y posterior, z superior)",
-        "analysis": analysis,
-        "force_distribution": "uniform body force along the fibres (toward the bone insertion) over the muscle volume, lumped equally on each element's nodes; magnitudes sum to the force",
-        "muscles": inputs.iter().map(|(n, f, a)| json!({
-            "name": n, "sets": muscles::resolve(n).unwrap_or_default(), "force_n": f, "activation": a,
-        })).collect::<Vec<_>>(),
-        "params": params,
-        "elements": model.mesh.elements.len(),
-        "nodes": model.mesh.num_nodes(),
-        "max_displacement": umax,
-        "max_displacement_node": node,
-        "profile_view": crate::face::view_name(side),
-        "landmarks": marks,
-        "solver": solver,
-        "small_strain_check": small_strain,
-        "mesh_check": mesh_record,
-        "warnings": warnings,
-        "time_s": { "generate": run.time_generate, "solve": run.time_solve, "write": t.elapsed().as_secs_f64() },
-        "outputs": ([vec!["face.vtu".to_string(), "displacements.csv".to_string()], pictures].concat()),
-    });
+    let summary = MuscleSummary {
+        units: "mm, N, MPa; DICOM LPS coordinates (x left, y posterior, z superior)",
+        analysis,
+        force_distribution: "uniform body force along the fibres (toward the bone insertion) over the muscle volume, lumped equally on each element's nodes; magnitudes sum to the force",
+        muscles: inputs
+            .iter()
+            .map(|(n, f, a)| MuscleLoad {
+                name: n.clone(),
+                sets: muscles::resolve(n).unwrap_or_default(),
+                force_n: *f,
+                activation: *a,
+            })
+            .collect(),
+        params: *params,
+        elements: model.mesh.elements.len(),
+        nodes: model.mesh.num_nodes(),
+        max_displacement: umax,
+        max_displacement_node: node,
+        profile_view: crate::face::view_name(side),
+        landmarks,
+        solver,
+        small_strain_check: small_strain,
+        mesh_check: mesh_record,
+        warnings,
+        time_s: MuscleTimes {
+            generate: run.time_generate,
+            solve: run.time_solve,
+            write: t.elapsed().as_secs_f64(),
+        },
+        outputs: [
+            vec!["face.vtu".to_string(), "displacements.csv".to_string()],
+            pictures,
+        ]
+        .concat(),
+    };
     output::write_json(&out.join("summary.json"), &summary)?;
     Ok(summary)
-}
-
-/// The summary's analysis line and solver record.
-fn solver_summary(solution: &MuscleSolution) -> (&'static str, serde_json::Value) {
-    match solution {
-        MuscleSolution::Linear(st) => {
-            let tm = &st.stats.timings;
-            let st = &st.stats;
-            (
-                "linear static, small deformation; bone-attached nodes fixed",
-                json!({
-                    "method": "sparse supernodal Cholesky (faer)",
-                    "ordering": st.ordering,
-                    "dofs": st.equations,
-                    "nonzeros": st.nonzeros,
-                    "factor_nonzeros": st.factor_nonzeros,
-                    "factor_gflop": st.factor_flops / 1e9,
-                    "time_s": {"assemble": tm.assemble, "order": tm.order, "symbolic": tm.symbolic, "factor": tm.factor, "solve": tm.solve},
-                }),
-            )
-        }
-        MuscleSolution::Nonlinear(s) => {
-            let tm = &s.timings;
-            (
-                "nonlinear static, large deformation (NLGEOM, total Lagrangian); passive skin neo-Hookean, muscles transversely isotropic hyperelastic about each element's fibre, with the linear laws' small-strain moduli; forces keep their reference directions; bone-attached nodes fixed",
-                json!({
-                    "method": "Newton-Raphson with line search over load increments, sparse supernodal Cholesky (faer) per iteration",
-                    "ordering": s.ordering,
-                    "dofs": s.equations,
-                    "nonzeros": s.nonzeros,
-                    "factor_nonzeros": s.factor_nonzeros,
-                    "increments": s.increments.len(),
-                    "iterations": s.increments.iter().map(|r| r.iterations).sum::<usize>(),
-                    "cutbacks": s.increments.iter().map(|r| r.cutbacks).sum::<usize>(),
-                    "increment_log": s.increments.iter().map(IncrementLog::from).collect::<Vec<_>>(),
-                    "time_s": {"assemble": tm.assemble, "order": tm.order, "symbolic": tm.symbolic, "factor": tm.factor, "solve": tm.solve},
-                }),
-            )
-        }
-    }
 }
 
 /// The per-vertex scalars of a surface (empty when uncoloured).
