@@ -170,7 +170,7 @@ pub fn run(args: &Args) -> Result<()> {
         "parts": {
             "square_block": {
                 "dir": "square-block",
-                "top_centre_uy_mm": square["cases"].as_array().map(|c| c.iter().map(|x| json!({"case": x["case"], "uy": x["top_centre_uy_mm"]})).collect::<Vec<_>>()),
+                "top_centre_uy_mm": square.cases.iter().map(|x| json!({"case": x.case, "uy": x.top_centre_uy_mm})).collect::<Vec<_>>(),
             },
             "slab": {
                 "dir": "slab",

@@ -19,7 +19,7 @@ use maxillo_fem::generate;
 use maxillo_fem::material::Material;
 use maxillo_fem::model::{ElementSection, Model, NodalLoad, Prescribed, Step};
 use maxillo_fem::solve::linear::{solve_static, Options};
-use serde_json::json;
+use serde::Serialize;
 
 use crate::output;
 use crate::plot::{self, MeshPanel};
@@ -56,14 +56,10 @@ pub fn run(ex: &Example) -> Result<()> {
     match ex {
         Example::SquareBlock(args) => {
             let s = square_block(args)?;
-            for c in s["cases"].as_array().into_iter().flatten() {
+            for c in &s.cases {
                 println!(
                     "square block {}: top centre u_y = {:.4} mm, largest strain {:.1}%",
-                    c["case"].as_str().unwrap_or(""),
-                    c["top_centre_uy_mm"].as_f64().unwrap_or(f64::NAN),
-                    c["max_principal_strain_percent"]
-                        .as_f64()
-                        .unwrap_or(f64::NAN)
+                    c.case, c.top_centre_uy_mm, c.max_principal_strain_percent
                 );
             }
             Ok(())
@@ -160,8 +156,54 @@ pub fn square_block_model(args: &SquareBlockArgs, young_mpa: f64, poisson: f64) 
     Ok(model)
 }
 
+/// What `example square-block` writes into `summary.json` (and returns).
+#[derive(Debug, Clone, Serialize)]
+pub struct SquareBlockSummary {
+    pub example: &'static str,
+    pub units: Units,
+    pub inputs: Inputs,
+    pub cases: Vec<CaseResult>,
+    pub warnings: Vec<String>,
+    pub picture: &'static str,
+    pub wall_time_s: f64,
+}
+
+/// The units of the example.
+#[derive(Debug, Clone, Serialize)]
+pub struct Units {
+    pub length: &'static str,
+    pub force: &'static str,
+    pub stress: &'static str,
+}
+
+/// The square, its mesh and its load.
+#[derive(Debug, Clone, Serialize)]
+pub struct Inputs {
+    pub size_mm: f64,
+    pub divisions: usize,
+    pub force_n: f64,
+    pub element: String,
+    pub boundary: &'static str,
+}
+
+/// One material case of the figures.
+#[derive(Debug, Clone, Serialize)]
+pub struct CaseResult {
+    pub case: &'static str,
+    pub young_kpa: f64,
+    pub poisson: f64,
+    pub vtu: String,
+    pub top_centre_uy_mm: f64,
+    pub top_corner_ux_mm: f64,
+    pub max_displacement_mm: f64,
+    pub max_displacement_node: u64,
+    pub max_principal_strain_percent: f64,
+    pub max_rotation_rad: f64,
+    pub inverted_elements: usize,
+}
+
 /// Runs the example; returns the summary.
-pub fn square_block(args: &SquareBlockArgs) -> Result<serde_json::Value> {
+pub fn square_block(args: &SquareBlockArgs) -> Result<SquareBlockSummary> {
     let t0 = Instant::now();
     let mut solved = Vec::new();
     for case in &CASES {
@@ -193,19 +235,19 @@ pub fn square_block(args: &SquareBlockArgs) -> Result<serde_json::Value> {
                     && model.mesh.coords[i][0].abs() < 1e-9
             })
             .unwrap_or(0);
-        cases.push(json!({
-            "case": case.name,
-            "young_kpa": case.young_kpa,
-            "poisson": case.poisson,
-            "vtu": file,
-            "top_centre_uy_mm": sol.u[centre * 2 + 1],
-            "top_corner_ux_mm": sol.u[corner * 2],
-            "max_displacement_mm": umax,
-            "max_displacement_node": node,
-            "max_principal_strain_percent": 100.0 * check.max_strain,
-            "max_rotation_rad": check.max_rotation,
-            "inverted_elements": check.inverted_elements.len(),
-        }));
+        cases.push(CaseResult {
+            case: case.name,
+            young_kpa: case.young_kpa,
+            poisson: case.poisson,
+            vtu: file,
+            top_centre_uy_mm: sol.u[centre * 2 + 1],
+            top_corner_ux_mm: sol.u[corner * 2],
+            max_displacement_mm: umax,
+            max_displacement_node: node,
+            max_principal_strain_percent: 100.0 * check.max_strain,
+            max_rotation_rad: check.max_rotation,
+            inverted_elements: check.inverted_elements.len(),
+        });
     }
     let panel = |i: usize, title: &str| {
         let (_, model, sol) = &solved[i];
@@ -235,19 +277,25 @@ pub fn square_block(args: &SquareBlockArgs) -> Result<serde_json::Value> {
             args.force
         ),
     )?;
-    let summary = json!({
-        "example": "square-block",
-        "units": {"length": "mm", "force": "N", "stress": "MPa"},
-        "inputs": {
-            "size_mm": args.size, "divisions": args.divisions, "force_n": args.force,
-            "element": args.element.to_uppercase(),
-            "boundary": "bottom nodes fixed in x and y; equal downward forces on every top node",
+    let summary = SquareBlockSummary {
+        example: "square-block",
+        units: Units {
+            length: "mm",
+            force: "N",
+            stress: "MPa",
         },
-        "cases": cases,
-        "warnings": warnings,
-        "picture": "square_block.png",
-        "wall_time_s": t0.elapsed().as_secs_f64(),
-    });
+        inputs: Inputs {
+            size_mm: args.size,
+            divisions: args.divisions,
+            force_n: args.force,
+            element: args.element.to_uppercase(),
+            boundary: "bottom nodes fixed in x and y; equal downward forces on every top node",
+        },
+        cases,
+        warnings,
+        picture: "square_block.png",
+        wall_time_s: t0.elapsed().as_secs_f64(),
+    };
     output::write_json(&args.out.join("summary.json"), &summary)?;
     Ok(summary)
 }
