@@ -17,6 +17,7 @@ mod plot;
 mod progress;
 mod render;
 mod results;
+mod serve;
 mod solve;
 
 use std::path::PathBuf;
@@ -63,6 +64,8 @@ enum Command {
     Airway(airway::Command),
     /// Run the whole pipeline on built-in data.
     Demo(demo::Args),
+    /// The surgical planner in the browser, on 127.0.0.1 (until Ctrl-C).
+    Serve(serve::Args),
 }
 
 /// The output folder of a command that writes one (`ct phantom` writes files and stages them
@@ -83,6 +86,7 @@ fn out_folder(cmd: &mut Command) -> Option<&mut PathBuf> {
         Command::Airway(airway::Command::Sweep(a)) => Some(&mut a.out),
         Command::Airway(airway::Command::Pcrit(a)) => Some(&mut a.out),
         Command::Demo(a) => Some(&mut a.out),
+        Command::Serve(_) => None,
     }
 }
 
@@ -94,6 +98,7 @@ fn dispatch(cmd: &Command) -> anyhow::Result<()> {
         Command::Face(cmd) => face::run(cmd),
         Command::Airway(cmd) => airway::run(cmd),
         Command::Demo(args) => demo::run(args),
+        Command::Serve(args) => serve::run(args),
     }
 }
 
