@@ -4,8 +4,8 @@
 //! a message; traversal, oversized bodies, unknown routes and other hosts are refused; it
 //! listens on 127.0.0.1 only. The browser test loads the page in headless Chromium, moves
 //! the mandible 5 mm by query parameter, and checks that the face changed on screen, that
-//! the page's landmarks equal the API's and that the page's update took under 50 ms
-//! (skipped where Chromium is absent, failed then under CI=true).
+//! the page's landmarks equal the API's and that the page's update (median of 9) took under
+//! 50 ms (skipped where Chromium is absent, failed then under CI=true).
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{IpAddr, SocketAddr, TcpStream};
@@ -654,7 +654,7 @@ fn the_page_moves_the_face_in_a_browser() {
         &chromium,
         tmp.path(),
         "--dump-dom",
-        &format!("{url}?mandible.advance=5"),
+        &format!("{url}?mandible.advance=5&repeat=8"),
     );
     let start = dom
         .find("<pre id=\"prediction-json\"")
@@ -670,7 +670,10 @@ fn the_page_moves_the_face_in_a_browser() {
     .unwrap();
     assert_eq!(page["webgl"], true, "WebGL in headless Chromium");
     let ms = page["update_ms"].as_f64().unwrap();
-    println!("the page's update after a slider move: {ms:.1} ms");
+    println!(
+        "the page's update after a slider move: median {ms:.1} ms of {}",
+        page["update_ms_each"]
+    );
     assert!(ms < 50.0, "update {ms} ms");
     let api = post(
         &server,

@@ -5,7 +5,8 @@
 // through the segment's default pivot); a plan is their combination, the same that
 // `maxillo face osteotomy --response` makes. Coordinates: DICOM LPS (x left, y posterior,
 // z superior), mm. Query parameters such as ?mandible.advance=5&view=right move the sliders
-// when the page opens, exactly as a slider move.
+// when the page opens, exactly as a slider move (?repeat=N: its update N times more, the
+// median reported).
 'use strict';
 
 (function () {
@@ -299,6 +300,7 @@
     $('update-ms').textContent = ms.toFixed(1);
     last = { update_ms: ms, max_skin_mm: max, webgl: !!g, landmarks: lms.map((l) => ({ name: l.name, displacement: l.d })) };
     $('prediction-json').textContent = JSON.stringify(last);
+    return ms;
   }
 
   let pending = false;
@@ -440,6 +442,7 @@
     let moved = false;
     for (const [k, v] of q) {
       if (k === 'view') { setView(v); moved = true; continue; }
+      if (k === 'repeat') continue;
       const s = sliders[k];
       const x = Number(v);
       if (!s || !Number.isFinite(x) || Math.abs(x) > Number(s.input.max)) { bad.push(k + '=' + v); continue; }
@@ -455,5 +458,15 @@
   buildSliders();
   controls();
   update();
-  if (applyQuery()) update();
+  if (applyQuery()) {
+    // ?repeat=N: the move's update N times more; the page reports the median.
+    const n = Math.min(Math.max(parseInt(new URLSearchParams(window.location.search).get('repeat'), 10) || 0, 0), 50);
+    const times = [update()];
+    for (let i = 0; i < n; i++) times.push(update());
+    const sorted = times.slice().sort((a, b) => a - b);
+    last.update_ms = sorted[Math.floor(sorted.length / 2)];
+    last.update_ms_each = times;
+    $('update-ms').textContent = last.update_ms.toFixed(1);
+    $('prediction-json').textContent = JSON.stringify(last);
+  }
 })();
