@@ -1,11 +1,12 @@
 //! `maxillo serve` end to end: the server started on a `face planner` folder of the generic
 //! atlas, spoken to over HTTP by hand. Its prediction equals `face osteotomy --response`
 //! (displacements and landmarks to 1e-9, the skin STL byte for byte); bad plans are 400 with
-//! a message; traversal, oversized bodies, unknown routes and other hosts are refused; it
-//! listens on 127.0.0.1 only. The browser test loads the page in headless Chromium, moves
-//! the mandible 5 mm by query parameter, and checks that the face changed on screen, that
-//! the page's landmarks equal the API's and that the page's update (median of 9) took under
-//! 50 ms (skipped where Chromium is absent, failed then under CI=true).
+//! a message; traversal, oversized bodies, unknown routes, other hosts and origins are
+//! refused; it listens on 127.0.0.1 only. The browser test loads the page in headless
+//! Chromium, moves the mandible 5 mm by query parameter, and checks that the face changed on
+//! screen, that the page's landmarks equal the API's, that the page's update (median of 9)
+//! took under 50 ms and that its full solve button answers (skipped where Chromium is absent,
+//! failed then under CI=true).
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{IpAddr, SocketAddr, TcpStream};
@@ -97,10 +98,15 @@ impl Answer {
 /// One HTTP/1.1 request (raw target, so that nothing normalises the path), connection
 /// closed after it.
 fn http(port: u16, method: &str, target: &str, host: &str, body: &[u8]) -> Answer {
+    http_with(port, method, target, &format!("Host: {host}\r\n"), body)
+}
+
+/// As [`http`], with the header lines `headers` (each ending in CRLF).
+fn http_with(port: u16, method: &str, target: &str, headers: &str, body: &[u8]) -> Answer {
     let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(120))).unwrap();
     let head = format!(
-        "{method} {target} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\nContent-Type: application/toml\r\nContent-Length: {}\r\n\r\n",
+        "{method} {target} HTTP/1.1\r\n{headers}Connection: close\r\nContent-Type: application/toml\r\nContent-Length: {}\r\n\r\n",
         body.len()
     );
     // A refused body may be cut short by the server: what it answered is still read.
@@ -384,8 +390,19 @@ fn traversal_oversized_bodies_unknown_routes_and_other_hosts_are_refused() {
     assert_eq!(a.status, 413, "a {} byte body: {}", big.len(), a.text());
     let a = http(server.port, "GET", "/", "attacker.example:80", b"");
     assert_eq!(a.status, 421, "a request for another host: {}", a.text());
+    let plan = b"[[move]]\nsegment = \"mandible\"\nadvance = 5.0\n";
+    let host = format!("Host: 127.0.0.1:{}\r\n", server.port);
+    let other = format!("{host}Origin: http://attacker.example\r\n");
+    let a = http_with(server.port, "POST", "/api/solve", &other, plan);
+    assert_eq!(a.status, 403, "a page of another origin: {}", a.text());
+    let ours = format!("{host}Origin: http://127.0.0.1:{}\r\n", server.port);
+    assert_eq!(
+        http_with(server.port, "POST", "/api/predict", &ours, plan).status,
+        200
+    );
     let index = get(&server, "/");
     assert_eq!(index.status, 200);
+    assert!(index.headers.contains("x-content-type-options: nosniff"));
     assert!(index
         .headers
         .contains("content-security-policy: default-src 'none'"));
@@ -544,9 +561,9 @@ fn chromium() -> Option<PathBuf> {
     found.or_else(|| Some(PathBuf::from("/usr/bin/chromium")).filter(|p| p.is_file()))
 }
 
-/// Runs headless Chromium on `url` with `what` (`--screenshot=...` or `--dump-dom`); its
-/// standard output.
-fn headless(chromium: &Path, dir: &Path, what: &str, url: &str) -> String {
+/// Runs headless Chromium on `url` with the flags `what` (`--screenshot=...`, `--dump-dom`);
+/// its standard output.
+fn headless(chromium: &Path, dir: &Path, what: &[&str], url: &str) -> String {
     let profile = tempfile::tempdir_in(dir).unwrap();
     let stdout = dir.join(format!(
         "stdout-{}",
@@ -571,7 +588,8 @@ fn headless(chromium: &Path, dir: &Path, what: &str, url: &str) -> String {
             "--window-size=1200,800",
         ])
         .arg(format!("--user-data-dir={}", profile.path().display()))
-        .args([what, url])
+        .args(what)
+        .arg(url)
         .stdout(std::fs::File::create(&stdout).unwrap())
         .stderr(Stdio::null())
         .spawn()
@@ -581,7 +599,7 @@ fn headless(chromium: &Path, dir: &Path, what: &str, url: &str) -> String {
         if t.elapsed() > Duration::from_secs(120) {
             let _ = child.kill();
             let _ = child.wait();
-            panic!("chromium did not finish {what} {url} in 120 s");
+            panic!("chromium did not finish {what:?} {url} in 120 s");
         }
         std::thread::sleep(Duration::from_millis(100));
     }
@@ -619,13 +637,13 @@ fn the_page_moves_the_face_in_a_browser() {
     headless(
         &chromium,
         tmp.path(),
-        &format!("--screenshot={}", still.display()),
+        &[&format!("--screenshot={}", still.display())],
         &url,
     );
     headless(
         &chromium,
         tmp.path(),
-        &format!("--screenshot={}", moved.display()),
+        &[&format!("--screenshot={}", moved.display())],
         &format!("{url}?mandible.advance=5"),
     );
     let (a, b) = (face_pixels(&still), face_pixels(&moved));
@@ -653,7 +671,7 @@ fn the_page_moves_the_face_in_a_browser() {
     let dom = headless(
         &chromium,
         tmp.path(),
-        "--dump-dom",
+        &["--dump-dom"],
         &format!("{url}?mandible.advance=5&repeat=8"),
     );
     let start = dom
@@ -692,4 +710,21 @@ fn the_page_moves_the_face_in_a_browser() {
             l["name"].as_str().unwrap(),
         );
     }
+    // The full solve button (?solve=1), its answer waited for in virtual time.
+    let dom = headless(
+        &chromium,
+        tmp.path(),
+        &["--virtual-time-budget=60000", "--dump-dom"],
+        &format!("{url}?mandible.advance=5&solve=1"),
+    );
+    let summary = dom
+        .split("id=\"solve-summary\">")
+        .nth(1)
+        .and_then(|s| s.split('<').next())
+        .unwrap_or("");
+    println!("the page's full solve: {summary}");
+    assert!(
+        summary.starts_with("largest on the skin"),
+        "the full solve on the page: {summary:?}"
+    );
 }

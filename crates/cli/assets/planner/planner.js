@@ -6,7 +6,7 @@
 // `maxillo face osteotomy --response` makes. Coordinates: DICOM LPS (x left, y posterior,
 // z superior), mm. Query parameters such as ?mandible.advance=5&view=right move the sliders
 // when the page opens, exactly as a slider move (?repeat=N: its update N times more, the
-// median reported).
+// median reported; ?solve=1 presses the full solve button).
 'use strict';
 
 (function () {
@@ -442,7 +442,7 @@
     let moved = false;
     for (const [k, v] of q) {
       if (k === 'view') { setView(v); moved = true; continue; }
-      if (k === 'repeat') continue;
+      if (k === 'repeat' || k === 'solve') continue;
       const s = sliders[k];
       const x = Number(v);
       if (!s || !Number.isFinite(x) || Math.abs(x) > Number(s.input.max)) { bad.push(k + '=' + v); continue; }
@@ -469,4 +469,6 @@
     $('update-ms').textContent = last.update_ms.toFixed(1);
     $('prediction-json').textContent = JSON.stringify(last);
   }
+  // ?solve=1: the full solve button, pressed.
+  if (new URLSearchParams(window.location.search).get('solve') === '1') fullSolve();
 })();

@@ -1,6 +1,6 @@
 //! The HTTP server: bound to 127.0.0.1 only, requests naming another host refused (a
-//! page elsewhere cannot reach the planner through DNS rebinding), bodies limited to
-//! [`BODY_LIMIT`] bytes (`413` beyond).
+//! page elsewhere cannot reach the planner through DNS rebinding) and so are requests a
+//! page of another origin sends; bodies limited to [`BODY_LIMIT`] bytes (`413` beyond).
 //!
 //! | route | what |
 //! |---|---|
@@ -17,7 +17,7 @@ use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use axum::extract::{DefaultBodyLimit, Request};
-use axum::http::{header, StatusCode};
+use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
@@ -39,21 +39,50 @@ fn host_name(h: &str) -> &str {
     h.rsplit_once(':').map_or(h, |(host, _)| host)
 }
 
-/// Refuses a request whose `Host` is not this machine's loopback name.
-async fn loopback_host(req: Request, next: Next) -> Response {
-    let host = req
-        .headers()
-        .get(header::HOST)
-        .map(|h| h.to_str().map(host_name).unwrap_or("?"));
-    let ok = host.is_none_or(|h| h == "127.0.0.1" || h.eq_ignore_ascii_case("localhost"));
-    if !ok {
-        return ApiError::new(
+fn loopback(host: &str) -> bool {
+    host == "127.0.0.1" || host.eq_ignore_ascii_case("localhost")
+}
+
+/// Why a request is refused: a `Host` that is not this machine's loopback name (`421`), or
+/// a page of another origin sending it (`403`: another site open in the browser cannot run
+/// solves).
+fn refusal(headers: &HeaderMap) -> Option<ApiError> {
+    let named = |name| {
+        headers
+            .get(name)
+            .map(|h: &HeaderValue| h.to_str().unwrap_or("?"))
+    };
+    if !named(header::HOST).map(host_name).is_none_or(loopback) {
+        return Some(ApiError::new(
             StatusCode::MISDIRECTED_REQUEST,
             "the planner answers requests for 127.0.0.1 only",
-        )
-        .into_response();
+        ));
     }
-    next.run(req).await
+    let origin = named(header::ORIGIN)?;
+    if origin
+        .strip_prefix("http://")
+        .map(host_name)
+        .is_some_and(loopback)
+    {
+        return None;
+    }
+    Some(ApiError::new(
+        StatusCode::FORBIDDEN,
+        format!("a page from {origin} cannot use the planner: open it at 127.0.0.1"),
+    ))
+}
+
+/// Refuses what [`refusal`] refuses; marks every answer `nosniff`.
+async fn loopback_only(req: Request, next: Next) -> Response {
+    if let Some(e) = refusal(req.headers()) {
+        return e.into_response();
+    }
+    let mut r = next.run(req).await;
+    r.headers_mut().insert(
+        header::X_CONTENT_TYPE_OPTIONS,
+        HeaderValue::from_static("nosniff"),
+    );
+    r
 }
 
 fn router(state: Shared) -> Router {
@@ -69,7 +98,7 @@ fn router(state: Shared) -> Router {
         .route("/api/plan.toml", post(api::plan_toml))
         .fallback(assets::fallback)
         .layer(DefaultBodyLimit::max(BODY_LIMIT))
-        .layer(middleware::from_fn(loopback_host))
+        .layer(middleware::from_fn(loopback_only))
         .with_state(state)
 }
 
