@@ -410,7 +410,7 @@ fn traversal_oversized_bodies_unknown_routes_and_other_hosts_are_refused() {
         !index.text().contains("http://") && !index.text().contains("https://"),
         "the page loads nothing from elsewhere"
     );
-    for asset in ["/planner.js", "/planner.css"] {
+    for asset in ["/planner.js", "/view.js", "/planner.css", "/model.js"] {
         let a = get(&server, asset);
         assert_eq!(a.status, 200, "{asset}");
         assert!(

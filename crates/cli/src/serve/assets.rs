@@ -10,6 +10,7 @@ use super::api::{ApiError, Shared};
 
 const INDEX: &str = include_str!("../../assets/planner/index.html");
 const SCRIPT: &str = include_str!("../../assets/planner/planner.js");
+const VIEW: &str = include_str!("../../assets/planner/view.js");
 const STYLE: &str = include_str!("../../assets/planner/planner.css");
 
 /// This server only: no other origin, no inline script or style.
@@ -35,6 +36,11 @@ pub(crate) async fn index() -> Response {
 /// `GET /planner.js`.
 pub(crate) async fn script() -> Response {
     asset("text/javascript; charset=utf-8", SCRIPT.to_string())
+}
+
+/// `GET /view.js`.
+pub(crate) async fn view() -> Response {
+    asset("text/javascript; charset=utf-8", VIEW.to_string())
 }
 
 /// `GET /planner.css`.
@@ -97,7 +103,7 @@ pub(crate) async fn fallback(uri: Uri) -> ApiError {
     ApiError::new(
         StatusCode::NOT_FOUND,
         format!(
-            "{path}: no such page (the planner serves /, /planner.js, /planner.css, /model.js and /api/model, /api/predict, /api/solve, /api/skin.stl, /api/plan.toml)"
+            "{path}: no such page (the planner serves /, /planner.js, /view.js, /planner.css, /model.js and /api/model, /api/predict, /api/solve, /api/skin.stl, /api/plan.toml)"
         ),
     )
 }

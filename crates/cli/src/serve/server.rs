@@ -4,7 +4,7 @@
 //!
 //! | route | what |
 //! |---|---|
-//! | `GET /` , `/planner.js`, `/planner.css` | the page ([`super::assets`]) |
+//! | `GET /`, `/planner.js`, `/view.js`, `/planner.css` | the page ([`super::assets`]) |
 //! | `GET /model.js`, `GET /api/model` | the model, its surfaces and unit responses ([`super::scene`]) |
 //! | `POST /api/predict`, `/api/solve`, `/api/skin.stl`, `/api/plan.toml` | [`super::api`] |
 //!
@@ -89,6 +89,7 @@ fn router(state: Shared) -> Router {
     Router::new()
         .route("/", get(assets::index))
         .route("/planner.js", get(assets::script))
+        .route("/view.js", get(assets::view))
         .route("/planner.css", get(assets::style))
         .route("/model.js", get(assets::model_script))
         .route("/api/model", get(api::model))
