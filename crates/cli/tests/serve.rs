@@ -391,3 +391,25 @@ fn full_solve_and_its_difference_from_the_fast_prediction() {
         );
     }
 }
+
+#[test]
+fn bad_flags_exit_2_with_a_message() {
+    let tmp = tempfile::tempdir().unwrap();
+    let taken = std::net::TcpListener::bind(("127.0.0.1", 0)).unwrap();
+    let port = taken.local_addr().unwrap().port().to_string();
+    let missing = tmp.path().join("missing");
+    let cases: [(Vec<&str>, &str); 3] = [
+        (vec!["--model", p(&missing)], "no such folder or file"),
+        (vec!["--model", p(tmp.path())], "neither response.json"),
+        (
+            vec!["--model", p(planner_dir()), "--port", &port],
+            "cannot listen",
+        ),
+    ];
+    for (args, said) in cases {
+        let out = Command::new(BIN).arg("serve").args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(said), "{args:?}: {err}");
+    }
+}

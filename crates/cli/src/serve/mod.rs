@@ -126,6 +126,8 @@ fn load(model: Option<&Path>) -> Result<Loaded> {
 
 /// `maxillo serve`: loads, binds 127.0.0.1, prints the URL and serves until interrupted.
 pub fn run(a: &Args) -> Result<()> {
+    crate::output::set_phase("loading the model for the planner");
     let loaded = load(a.model.as_deref())?;
+    crate::output::set_phase("serving the planner");
     server::serve(loaded, a.port)
 }
