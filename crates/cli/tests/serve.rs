@@ -2,8 +2,8 @@
 //! generic atlas. Its prediction equals `face osteotomy --response` (displacements and
 //! landmarks to 1e-9, the skin STL byte for byte), its full solve `face osteotomy
 //! --nonlinear`; bad plans are 400 with a message; traversal, oversized bodies, unknown
-//! routes, other hosts and origins are refused; it listens on 127.0.0.1 only. The page in a
-//! browser: `serve_browser.rs`.
+//! routes, other hosts and origins are refused; it listens on 127.0.0.1 only; bad flags exit
+//! 2 with a message. The page in a browser: `serve_browser.rs`.
 
 mod serve_support;
 
