@@ -147,7 +147,8 @@ window.MaxilloView = function (canvas, M) {
     gl.viewport(0, 0, w, h);
     // The eye: in front of the face (anterior is -y), turned about the vertical axis.
     const dir = [Math.sin(view.az) * Math.cos(view.el), -Math.cos(view.az) * Math.cos(view.el), Math.sin(view.el)];
-    const dist = 3.2 * box.radius * view.zoom;
+    // The face fits the narrower side of the drawing.
+    const dist = 3.2 * box.radius * view.zoom / Math.min(1, w / h);
     const eye = [0, 1, 2].map((k) => box.centre[k] + dist * dir[k]);
     const mvp = multiply(perspective(0.6, w / h, dist / 20, dist * 4), lookAt(eye, box.centre, [0, 0, 1]));
     gl.uniformMatrix4fv(g.mvp, false, new Float32Array(mvp));
