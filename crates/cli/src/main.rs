@@ -16,6 +16,7 @@ mod planner;
 mod progress;
 mod report;
 mod results;
+mod serve;
 mod solve;
 mod view;
 
@@ -72,6 +73,8 @@ enum Command {
     /// face osteotomy, face muscle, airway simulate/sweep/pcrit, solve or demo (any other
     /// maxillo folder gets its run, pictures, summary values and warnings).
     Report(report::Args),
+    /// The surgical planner in the browser, on 127.0.0.1 (until Ctrl-C).
+    Serve(serve::Args),
 }
 
 /// The output folder of a command that writes one (`ct phantom` writes files and stages them
@@ -93,6 +96,7 @@ fn out_folder(cmd: &mut Command) -> Option<&mut PathBuf> {
         Command::Airway(airway::Command::Pcrit(a)) => Some(&mut a.out),
         Command::Demo(a) => Some(&mut a.out),
         Command::Report(_) => None,
+        Command::Serve(_) => None,
     }
 }
 
@@ -105,6 +109,7 @@ fn dispatch(cmd: &Command) -> anyhow::Result<()> {
         Command::Airway(cmd) => airway::run(cmd),
         Command::Demo(args) => demo::run(args),
         Command::Report(args) => report::run(args),
+        Command::Serve(args) => serve::run(args),
     }
 }
 
@@ -135,6 +140,12 @@ fn run(mut command: Command, inv: &report::Invocation) -> anyhow::Result<()> {
             let page = target.join(report::REPORT_HTML);
             if page.is_file() {
                 eprintln!("report: open {} in a browser", page.display());
+            }
+            if matches!(command, Command::Demo(_)) {
+                eprintln!(
+                    "planner: maxillo serve --model {} (surgery on the patient model in the browser)",
+                    target.join("patient").display()
+                );
             }
             Ok(())
         }

@@ -176,7 +176,12 @@ fn osteotomy_with_report_flag() {
         "--report",
     ]);
     ok(&o);
-    assert!(String::from_utf8_lossy(&o.stderr).contains("report.html in a browser"));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("report.html in a browser"));
+    assert!(
+        stderr.contains("planner: maxillo serve --model"),
+        "{stderr}"
+    );
     let (dom, html) = check_page(&out.join("report.html"));
     let all = all(&dom);
     // The landmark table is landmarks.csv, row by row and value by value.
@@ -366,7 +371,12 @@ fn the_demo_writes_one_report_for_every_stage() {
     let out = tmp.path().join("demo-out");
     let o = maxillo(&["demo", "--out", p(&out)]);
     ok(&o);
-    assert!(String::from_utf8_lossy(&o.stderr).contains("report.html in a browser"));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("report.html in a browser"));
+    assert!(
+        stderr.contains("planner: maxillo serve --model"),
+        "{stderr}"
+    );
     let (dom, html) = check_page(&out.join("report.html"));
     assert!(pictures(&all(&dom)) >= 20);
     for stage in [
