@@ -63,6 +63,20 @@ pub(super) fn write_simulation(dir: &Path, setup: &Setup, sim: &Simulation) -> R
     }
     let refs: Vec<(f64, &str)> = entries.iter().map(|(t, n)| (*t, n.as_str())).collect();
     write_pvd(&dir.join("velum.pvd"), &refs)?;
+    figures(dir, setup, sim)
+}
+
+fn closed_mm(points: &[[f64; 2]]) -> Vec<(f64, f64)> {
+    let mut v: Vec<(f64, f64)> = points.iter().map(|p| (p[0] * 1e3, p[1] * 1e3)).collect();
+    if let Some(&first) = v.first() {
+        v.push(first);
+    }
+    v
+}
+
+/// Figure 9 (the command), Figure 10 (the velum's outline over the breath) and the flow.
+fn figures(dir: &Path, setup: &Setup, sim: &Simulation) -> Result<()> {
+    let velum = &sim.velum;
     // Figure 9: the command.
     let (t0, t1) = setup.command.span();
     let cmd: Vec<(f64, f64)> = (0..=200)
@@ -132,12 +146,4 @@ pub(super) fn write_simulation(dir: &Path, setup: &Setup, sim: &Simulation) -> R
         ],
     )?;
     Ok(())
-}
-
-fn closed_mm(points: &[[f64; 2]]) -> Vec<(f64, f64)> {
-    let mut v: Vec<(f64, f64)> = points.iter().map(|p| (p[0] * 1e3, p[1] * 1e3)).collect();
-    if let Some(&first) = v.first() {
-        v.push(first);
-    }
-    v
 }

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use maxillo_airway::simulate::{simulate, Simulation};
+use maxillo_airway::simulate::{simulate, Setup, Simulation};
 use maxillo_airway::Command as Breath;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -145,36 +145,7 @@ pub(super) fn sweep_command(a: &SweepArgs) -> Result<SweepSummary> {
         });
     }
     output::write_bytes(&a.out.join("sweep.csv"), csv.as_bytes())?;
-    let e_ref = pick(&a.young, 10e3);
-    let p_ref = pick(&a.pmax, 800.0);
-    let curves = |keep: &dyn Fn(f64, f64) -> bool, label: &dyn Fn(f64, f64) -> String| {
-        setups
-            .iter()
-            .zip(&sims)
-            .filter(|((p, e, _), _)| keep(*p, *e))
-            .map(|((p, e, _), sim)| Curve {
-                label: label(*p, *e),
-                points: sim.records.iter().map(|r| (r.t, r.flow * 1e3)).collect(),
-            })
-            .collect::<Vec<_>>()
-    };
-    plot::lines(
-        &a.out.join("figure11.png"),
-        &format!(
-            "Influence of the pressure drop (E = {} kPa) (Figure 11)",
-            e_ref / 1e3
-        ),
-        "t (s)",
-        "Phi (L/s)",
-        &curves(&|_, e| e == e_ref, &|p, _| format!("pmax = {p} Pa")),
-    )?;
-    plot::lines(
-        &a.out.join("figure12.png"),
-        &format!("Influence of the velum stiffness (pmax = {p_ref} Pa) (Figure 12)"),
-        "t (s)",
-        "Phi (L/s)",
-        &curves(&|p, _| p == p_ref, &|_, e| format!("E = {} kPa", e / 1e3)),
-    )?;
+    sweep_plots(a, &setups, &sims)?;
     let summary = SweepSummary {
         command: "airway sweep",
         units: Units {
@@ -221,4 +192,40 @@ fn pick(values: &[f64], want: f64) -> f64 {
         .copied()
         .min_by(|a, b| (a - want).abs().total_cmp(&(b - want).abs()))
         .unwrap_or(want)
+}
+
+/// Figure 11 (the pressure drops at the stiffness nearest 10 kPa) and Figure 12 (the
+/// stiffnesses at the drop nearest 800 Pa).
+fn sweep_plots(a: &SweepArgs, setups: &[(f64, f64, Setup)], sims: &[Simulation]) -> Result<()> {
+    let e_ref = pick(&a.young, 10e3);
+    let p_ref = pick(&a.pmax, 800.0);
+    let curves = |keep: &dyn Fn(f64, f64) -> bool, label: &dyn Fn(f64, f64) -> String| {
+        setups
+            .iter()
+            .zip(sims)
+            .filter(|((p, e, _), _)| keep(*p, *e))
+            .map(|((p, e, _), sim)| Curve {
+                label: label(*p, *e),
+                points: sim.records.iter().map(|r| (r.t, r.flow * 1e3)).collect(),
+            })
+            .collect::<Vec<_>>()
+    };
+    plot::lines(
+        &a.out.join("figure11.png"),
+        &format!(
+            "Influence of the pressure drop (E = {} kPa) (Figure 11)",
+            e_ref / 1e3
+        ),
+        "t (s)",
+        "Phi (L/s)",
+        &curves(&|_, e| e == e_ref, &|p, _| format!("pmax = {p} Pa")),
+    )?;
+    plot::lines(
+        &a.out.join("figure12.png"),
+        &format!("Influence of the velum stiffness (pmax = {p_ref} Pa) (Figure 12)"),
+        "t (s)",
+        "Phi (L/s)",
+        &curves(&|p, _| p == p_ref, &|_, e| format!("E = {} kPa", e / 1e3)),
+    )?;
+    Ok(())
 }

@@ -48,64 +48,8 @@ pub(super) fn write_muscle_outputs(
         .iter()
         .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
         .collect();
-    let faces = atlas.layer_outer_faces(2 * atlas.params.layers - 1);
-    let before = surface(&model.mesh.coords, &faces, None, None);
-    let after = surface(&model.mesh.coords, &faces, Some(u), Some(&|a| mag[a]));
     let side = profile_of_moving_side(&model.mesh.coords, &mag);
-    let umax_mm = mag.iter().copied().fold(0.0, f64::max);
-    let note = Some(format!(
-        "deformed at true scale (largest displacement {umax_mm:.3} mm); colour: displacement magnitude"
-    ));
-    let title = |what: &str| {
-        format!(
-            "{what}: {}",
-            inputs
-                .iter()
-                .map(|(n, f, _)| format!("{n} {f} N"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        )
-    };
-    let pictures = vec![
-        save(
-            out,
-            "before_front.png",
-            &before,
-            View::Front,
-            caption(&title("Before"), View::Front, None, None),
-        )?,
-        save(
-            out,
-            "after_front.png",
-            &after,
-            View::Front,
-            caption(
-                &title("After"),
-                View::Front,
-                Some((&mag_of(&after), "|u| (mm)")),
-                note.clone(),
-            ),
-        )?,
-        save(
-            out,
-            "before_profile.png",
-            &before,
-            side,
-            caption(&title("Before"), side, None, None),
-        )?,
-        save(
-            out,
-            "after_profile.png",
-            &after,
-            side,
-            caption(
-                &title("After"),
-                side,
-                Some((&mag_of(&after), "|u| (mm)")),
-                note,
-            ),
-        )?,
-    ];
+    let pictures = muscle_pictures(out, run, inputs, &mag, side)?;
     let (umax, node) =
         mag.iter()
             .zip(&model.mesh.node_labels)
@@ -181,4 +125,74 @@ pub(super) fn write_muscle_outputs(
 /// The per-vertex scalars of a surface (empty when uncoloured).
 fn mag_of(s: &Surface) -> Vec<f64> {
     s.scalars.clone().unwrap_or_default()
+}
+
+/// The muscle run's pictures before and after, front and from the side that moves most.
+fn muscle_pictures(
+    out: &Path,
+    run: &MuscleRun,
+    inputs: &[(String, f64, f64)],
+    mag: &[f64],
+    side: View,
+) -> Result<Vec<String>> {
+    let atlas = &run.atlas;
+    let model = &atlas.model;
+    let u = run.solution.u();
+    let faces = atlas.layer_outer_faces(2 * atlas.params.layers - 1);
+    let before = surface(&model.mesh.coords, &faces, None, None);
+    let after = surface(&model.mesh.coords, &faces, Some(u), Some(&|a| mag[a]));
+    let umax_mm = mag.iter().copied().fold(0.0, f64::max);
+    let note = Some(format!(
+        "deformed at true scale (largest displacement {umax_mm:.3} mm); colour: displacement magnitude"
+    ));
+    let title = |what: &str| {
+        format!(
+            "{what}: {}",
+            inputs
+                .iter()
+                .map(|(n, f, _)| format!("{n} {f} N"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
+    Ok(vec![
+        save(
+            out,
+            "before_front.png",
+            &before,
+            View::Front,
+            caption(&title("Before"), View::Front, None, None),
+        )?,
+        save(
+            out,
+            "after_front.png",
+            &after,
+            View::Front,
+            caption(
+                &title("After"),
+                View::Front,
+                Some((&mag_of(&after), "|u| (mm)")),
+                note.clone(),
+            ),
+        )?,
+        save(
+            out,
+            "before_profile.png",
+            &before,
+            side,
+            caption(&title("Before"), side, None, None),
+        )?,
+        save(
+            out,
+            "after_profile.png",
+            &after,
+            side,
+            caption(
+                &title("After"),
+                side,
+                Some((&mag_of(&after), "|u| (mm)")),
+                note,
+            ),
+        )?,
+    ])
 }
