@@ -327,21 +327,48 @@ fn phantom_patients_from_face_match() {
             l["Sn"][6],
             l["Ls"][6]
         );
-        let lf = dir.join("lf");
-        let o = maxillo(&[
-            "face",
-            "osteotomy",
-            "--model",
-            p(&model),
-            "--advance-maxilla",
-            "5",
-            "--out",
-            p(&lf),
-        ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let l = landmarks(&lf);
-        assert!(l["Pg'"][6] <= 1.0, "{name}: Pg' moves {}", l["Pg'"][6]);
-        assert!(l["Sn"][4] < -1.0 && l["Ls"][4] < -1.0);
+        println!(
+            "{name}: mandible 5 mm: Pg'/Pg {:.3} B'/B {:.3} Li/LI {:.3} Sn {:.2} Ls {:.2} mm, penetration {:.3} mm",
+            s["ratios"]["Pg'/Pg"], s["ratios"]["B'/B"], s["ratios"]["Li/LI"], l["Sn"][6], l["Ls"][6],
+            s["solver"]["max_penetration_mm"]
+        );
+        assert!(s["pronasale"].as_str().unwrap().contains("no nose"));
+        for sliding in [false, true] {
+            let lf = dir.join(format!("lf{sliding}"));
+            let mut args = vec![
+                "face",
+                "osteotomy",
+                "--model",
+                p(&model),
+                "--advance-maxilla",
+                "5",
+                "--out",
+                p(&lf),
+            ];
+            if sliding {
+                args.push("--sliding");
+            }
+            let o = maxillo(&args);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let l = landmarks(&lf);
+            let s = summary(&lf);
+            let (sn_a, ls_ui) = (
+                s["ratios"]["Sn/A"].as_f64().unwrap(),
+                s["ratios"]["Ls/UI"].as_f64().unwrap(),
+            );
+            let pen = s["solver"]["max_penetration_mm"].as_f64().unwrap();
+            println!(
+                "{name}: Le Fort I 5 mm (sliding {sliding}): Sn/A {sn_a:.3} Ls/UI {ls_ui:.3} Sn {:.2} Ls {:.2} Pg' {:.2} mm, penetration {pen:.3} mm",
+                l["Sn"][6], l["Ls"][6], l["Pg'"][6]
+            );
+            assert!(l["Pg'"][6] <= 1.0, "{name}: Pg' moves {}", l["Pg'"][6]);
+            assert!(l["Sn"][4] < -1.0 && l["Ls"][4] < -1.0);
+            assert!(sn_a > 0.2 && sn_a < 1.0 && ls_ui > 0.2 && ls_ui < 1.0);
+            if sliding {
+                assert_eq!(s["solver"]["sliding"], true);
+                assert!(pen <= 0.1, "{name}: sliding, penetration {pen} mm");
+            }
+        }
     }
 }
 
@@ -387,15 +414,15 @@ fn sliding_mucosa_stays_on_the_teeth() {
     assert!(b["solver"]["max_penetration_mm"].as_f64().unwrap() <= 0.1);
     assert!(a["solver"]["max_penetration_mm"].as_f64().unwrap() > 0.5);
     assert!(a["warnings"].to_string().contains("penetrates"));
-    // sliding needs the atlas's own anatomy
+    // sliding and the planner's responses do not mix (contact is not linear)
     let o = maxillo(&[
         "face",
         "osteotomy",
         "--advance-mandible",
         "5",
         "--sliding",
-        "--model",
-        "x.inp",
+        "--response",
+        p(tmp.path()),
         "--out",
         p(&tmp.path().join("no")),
     ]);

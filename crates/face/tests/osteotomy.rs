@@ -91,19 +91,49 @@ fn mandibular_advancement_5mm_ratios_in_range() {
     assert_eq!(norm(moved(&p, "A")), 0.0);
 }
 
+/// The Le Fort I figures of the README's table (atlas row), free and sliding mucosa.
+fn le_fort(s: &SurgeryModel) -> (f64, f64, f64, f64) {
+    let p = run(s, "[[move]]\nsegment = \"maxilla\"\nadvance = 5.0\n");
+    let (sn_a, ls_ui) = (ratio(&p, "Sn/A"), ratio(&p, "Ls/UI"));
+    let pg = norm(moved(&p, "Pg'"));
+    let pen = p.solve.max_penetration_mm.unwrap();
+    println!(
+        "Le Fort I 5 mm (sliding {}): Sn/A {sn_a:.3} Ls/UI {ls_ui:.3} Sn {:.2} Ls {:.2} Pg' {pg:.2} mm, penetration {pen:.3} mm, {} tied, {} in contact",
+        s.sliding,
+        norm(moved(&p, "Sn")),
+        norm(moved(&p, "Ls")),
+        p.solve.tied_nodes,
+        p.solve.contact_nodes
+    );
+    (sn_a, ls_ui, pg, pen)
+}
+
 #[test]
 fn le_fort_advancement_5mm_leaves_the_chin() {
-    let s = surgery();
-    let p = run(&s, "[[move]]\nsegment = \"maxilla\"\nadvance = 5.0\n");
-    let pg = norm(moved(&p, "Pg'"));
+    let mut s = surgery();
+    assert!(!s.released.is_empty());
+    let (sn_a, ls_ui, pg, _) = le_fort(&s);
     assert!(pg <= 0.2 * 5.0, "soft pogonion moves {pg} mm");
-    for name in ["Sn", "Ls"] {
-        let a = -moved(&p, name)[1];
-        assert!(a > 0.5 && a < 5.0, "{name} advances {a} mm");
-    }
-    let sn_a = ratio(&p, "Sn/A");
-    let ls_ui = ratio(&p, "Ls/UI");
-    assert!(sn_a > 0.0 && sn_a < 1.0 && ls_ui > 0.0 && ls_ui < 1.0);
+    // the tissue released by the access slides: below the glued model's 0.76 and 0.90
+    assert!(sn_a > 0.2 && sn_a < 0.7, "Sn/A = {sn_a}");
+    assert!(ls_ui > 0.2 && ls_ui < 0.86, "Ls/UI = {ls_ui}");
+    s.sliding = true;
+    let (sn_a, ls_ui, pg, pen) = le_fort(&s);
+    assert!(pg <= 0.2 * 5.0, "sliding: soft pogonion moves {pg} mm");
+    assert!(pen <= 0.1, "sliding: penetration {pen} mm");
+    assert!(sn_a > 0.2 && sn_a < 1.0 && ls_ui > 0.2 && ls_ui < 1.0);
+}
+
+/// The requirement: Sn/A 0.2-0.6 and Ls/UI 0.2-0.8 after a 5 mm Le Fort I advancement.
+/// Not met yet (README, Surgery): run with `--ignored`.
+#[test]
+#[ignore = "not met: Sn/A 0.67 and Ls/UI 0.84 on the atlas (README, Surgery)"]
+fn le_fort_advancement_5mm_ratios_in_range() {
+    let s = surgery();
+    let (sn_a, ls_ui, pg, _) = le_fort(&s);
+    assert!((0.2..=0.6).contains(&sn_a), "Sn/A = {sn_a}");
+    assert!((0.2..=0.8).contains(&ls_ui), "Ls/UI = {ls_ui}");
+    assert!(pg <= 1.0, "Pg' moves {pg} mm");
 }
 
 #[test]
@@ -294,6 +324,7 @@ fn mucosa_slides_on_the_teeth_without_penetrating() {
         "[[move]]\nsegment = \"mandible\"\nadvance = 5.0\n",
         "[[move]]\nsegment = \"mandible\"\nadvance = -5.0\n",
         "[[move]]\nsegment = \"chin\"\nadvance = 4.0\n",
+        "[[move]]\nsegment = \"maxilla\"\nadvance = 5.0\n",
     ] {
         let p = run(&s, text);
         assert!(p.solve.sliding && p.solve.contact_iterations >= 2);

@@ -11,6 +11,11 @@
 //! `n` (the closest point follows the sliding node). It stops when the active set is
 //! unchanged and no node penetrates deeper than the tolerance.
 //!
+//! Bilateral frictionless ties ([`Tie`]) keep a node on a plane (`n . (x - c) = 0`): free
+//! along it, held across it, by a penalty `k_tie n n^T` without a multiplier, so a tie is
+//! linear in the plane's position and a solve with ties alone is one linear solve
+//! ([`add_ties`] adds the same terms to any assembled system).
+//!
 //! The pattern, ordering and symbolic factorization are built once; each iteration is one
 //! numeric factorization.
 
@@ -44,6 +49,104 @@ impl Obstacle for Plane {
         let n = self.normal;
         let g: f64 = (0..3).map(|k| n[k] * (x[k] - self.point[k])).sum();
         Some(([0, 1, 2].map(|k| x[k] - g * n[k]), n))
+    }
+}
+
+/// A bilateral frictionless tie: `node` slides on the plane through `point` with unit
+/// normal `normal`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tie {
+    pub node: usize,
+    pub point: [f64; 3],
+    pub normal: [f64; 3],
+}
+
+/// A tie's penalty over the largest diagonal stiffness of a tied dof: the tie's error is
+/// about its normal force over this times that stiffness.
+pub const TIE_PENALTY_FACTOR: f64 = 1e4;
+
+/// The largest diagonal stiffness of the free dofs of `nodes` in the assembled upper
+/// triangle `values` (pattern of `pattern`), at least `f64::MIN_POSITIVE`.
+pub fn largest_diagonal(
+    dofs: &DofMap,
+    pattern: &crate::linalg::pattern::SymmetricPattern,
+    values: &[f64],
+    nodes: impl IntoIterator<Item = usize>,
+) -> f64 {
+    let mut d: f64 = f64::MIN_POSITIVE;
+    for a in nodes {
+        for k in 0..3 {
+            if let Dof::Free(r) = dofs.dofs[3 * a + k] {
+                if let Some(p) = pattern.position(r, r) {
+                    d = d.max(values[p]);
+                }
+            }
+        }
+    }
+    d
+}
+
+/// Adds the ties' penalty `penalty n n^T` to the upper triangle `values` and
+/// `penalty n (n . (point - X))` to `rhs` (by equation), `X` the tied node's position in
+/// `coords`. Fixed dofs of a tied node move its terms to the right-hand side.
+pub fn add_ties(
+    dofs: &DofMap,
+    pattern: &crate::linalg::pattern::SymmetricPattern,
+    coords: &[[f64; 3]],
+    ties: &[Tie],
+    penalty: f64,
+    values: Option<&mut [f64]>,
+    rhs: &mut [f64],
+) {
+    let mut values = values;
+    for t in ties {
+        add_plane(
+            dofs,
+            pattern,
+            coords,
+            t,
+            penalty,
+            0.0,
+            values.as_deref_mut(),
+            rhs,
+        );
+    }
+}
+
+/// The penalty terms of one node held on a plane, with multiplier `lambda`.
+#[allow(clippy::too_many_arguments)]
+fn add_plane(
+    dofs: &DofMap,
+    pattern: &crate::linalg::pattern::SymmetricPattern,
+    coords: &[[f64; 3]],
+    t: &Tie,
+    penalty: f64,
+    lambda: f64,
+    mut values: Option<&mut [f64]>,
+    rhs: &mut [f64],
+) {
+    let (a, c, nv) = (t.node, t.point, t.normal);
+    let x0 = coords[a];
+    let target: f64 = (0..3).map(|k| nv[k] * (c[k] - x0[k])).sum();
+    for p in 0..3 {
+        let Dof::Free(r) = dofs.dofs[3 * a + p] else {
+            continue;
+        };
+        rhs[r] += nv[p] * (lambda + penalty * target);
+        for q in 0..3 {
+            let kpq = penalty * nv[p] * nv[q];
+            match dofs.dofs[3 * a + q] {
+                Dof::Free(s) if r <= s => {
+                    if let Some(v) = values.as_deref_mut() {
+                        if let Some(pos) = pattern.position(r, s) {
+                            v[pos] += kpq;
+                        }
+                    }
+                }
+                Dof::Fixed(fi) => rhs[r] -= kpq * dofs.fixed[fi].1,
+                _ => {}
+            }
+        }
     }
 }
 
@@ -94,11 +197,15 @@ pub enum ContactError {
     Solve(#[from] SolveError),
     #[error("contact: {what}")]
     Input { what: String },
-    #[error("contact did not settle in {iterations} iterations (deepest penetration {penetration:.3e}, tolerance {tolerance:.3e})")]
+    #[error("contact did not settle in {iterations} iterations (deepest penetration {penetration:.3e} at node {node_label}, tolerance {tolerance:.3e}; {changed} nodes still changing contact)")]
     NotConverged {
         iterations: usize,
         penetration: f64,
         tolerance: f64,
+        /// The label of the most penetrating slave node.
+        node_label: u64,
+        /// Slave nodes whose contact state changed in the last iteration.
+        changed: usize,
     },
 }
 
@@ -106,14 +213,31 @@ pub enum ContactError {
 /// `obstacle`, frictionless.
 ///
 /// # Errors
-/// [`ContactError::Input`] for a plane model, a slave node out of range or bad options;
-/// [`ContactError::Solve`] as `solve_static`; [`ContactError::NotConverged`] when the
-/// iterations run out.
+/// As [`solve_static_contact_tied`].
 pub fn solve_static_contact(
     model: &Model,
     step: &Step,
     slaves: &[usize],
     obstacle: &dyn Obstacle,
+    options: &ContactOptions,
+) -> Result<ContactSolution, ContactError> {
+    solve_static_contact_tied(model, step, slaves, obstacle, &[], options)
+}
+
+/// Solves a linear static step of a 3D model with the `slaves` nodes kept outside the
+/// `obstacle`, frictionless, and the `ties` held on their planes. Without slaves it is one
+/// linear solve.
+///
+/// # Errors
+/// [`ContactError::Input`] for a plane model, a slave node out of range or bad options;
+/// [`ContactError::Solve`] as `solve_static`; [`ContactError::NotConverged`] when the
+/// iterations run out.
+pub fn solve_static_contact_tied(
+    model: &Model,
+    step: &Step,
+    slaves: &[usize],
+    obstacle: &dyn Obstacle,
+    ties: &[Tie],
     options: &ContactOptions,
 ) -> Result<ContactSolution, ContactError> {
     let t = Instant::now();
@@ -127,7 +251,11 @@ pub fn solve_static_contact(
         return Err(input(format!("invalid options {options:?}")));
     }
     let nn = model.mesh.num_nodes();
-    if let Some(&a) = slaves.iter().find(|&&a| a >= nn) {
+    if let Some(&a) = slaves
+        .iter()
+        .chain(ties.iter().map(|t| &t.node))
+        .find(|&&a| a >= nn)
+    {
         return Err(input(format!("slave node index {a} beyond the {nn} nodes")));
     }
     check_elements(model)?;
@@ -158,24 +286,28 @@ pub fn solve_static_contact(
         &mut rhs0,
         |e| element_stiffness(model, e).map(|k| (k, None)),
     )?;
-    let free_of = |g: usize| match dofs.dofs[g] {
-        Dof::Free(r) => Some(r),
-        _ => None,
-    };
     let penalty = options.penalty.unwrap_or_else(|| {
-        let mut d: f64 = 0.0;
-        for &a in slaves {
-            for k in 0..3 {
-                if let Some(r) = free_of(3 * a + k) {
-                    if let Some(p) = solver.pattern().position(r, r) {
-                        d = d.max(k_values[p]);
-                    }
-                }
-            }
-        }
-        10.0 * d.max(f64::MIN_POSITIVE)
+        10.0 * largest_diagonal(&dofs, solver.pattern(), &k_values, slaves.iter().copied())
     });
     let coords = &model.mesh.coords;
+    if !ties.is_empty() {
+        let k_tie = TIE_PENALTY_FACTOR
+            * largest_diagonal(
+                &dofs,
+                solver.pattern(),
+                &k_values,
+                ties.iter().map(|t| t.node),
+            );
+        add_ties(
+            &dofs,
+            solver.pattern(),
+            coords,
+            ties,
+            k_tie,
+            Some(&mut k_values),
+            &mut rhs0,
+        );
+    }
     let ns = slaves.len();
     let mut lambda = vec![0.0; ns];
     let mut active = vec![false; ns];
@@ -195,35 +327,30 @@ pub fn solve_static_contact(
             let (true, Some((c, nv))) = (active[i], frame[i]) else {
                 continue;
             };
-            let a = slaves[i];
-            let x0 = coords[a];
-            let target: f64 = (0..3).map(|k| nv[k] * (c[k] - x0[k])).sum();
-            for p in 0..3 {
-                let Some(r) = free_of(3 * a + p) else {
-                    continue;
-                };
-                rhs[r] += nv[p] * (lambda[i] + penalty * target);
-                for q in 0..3 {
-                    let kpq = penalty * nv[p] * nv[q];
-                    match dofs.dofs[3 * a + q] {
-                        Dof::Free(s) if r <= s => {
-                            if let Some(pos) = solver.pattern().position(r, s) {
-                                values[pos] += kpq;
-                            }
-                        }
-                        Dof::Fixed(fi) => rhs[r] -= kpq * dofs.fixed[fi].1,
-                        _ => {}
-                    }
-                }
-            }
+            let tie = Tie {
+                node: slaves[i],
+                point: c,
+                normal: nv,
+            };
+            add_plane(
+                &dofs,
+                solver.pattern(),
+                coords,
+                &tie,
+                penalty,
+                lambda[i],
+                Some(&mut values),
+                &mut rhs,
+            );
         }
         solver
             .factor(&values)
             .map_err(|e| singular_error(model, &dofs, e))?;
         solver.solve_in_place(&mut rhs);
         let u = dofs.expand(&rhs);
-        let mut changed = false;
+        let mut changed = 0usize;
         let mut deepest: f64 = 0.0;
+        let mut deepest_node = slaves.first().copied().unwrap_or(0);
         for i in 0..ns {
             let a = slaves[i];
             let x = [0, 1, 2].map(|k| coords[a][k] + u[3 * a + k]);
@@ -231,7 +358,7 @@ pub fn solve_static_contact(
             let p = lambda[i] - penalty * g;
             let now = if active[i] { p > 0.0 } else { g < 0.0 };
             if now != active[i] {
-                changed = true;
+                changed += 1;
             }
             // a node that comes into contact starts with no multiplier: the penalty
             // alone pushes it out in the next solve
@@ -243,9 +370,12 @@ pub fn solve_static_contact(
             } else {
                 gap[i] = g;
             }
-            deepest = deepest.max(-gap[i]);
+            if -gap[i] > deepest {
+                deepest = -gap[i];
+                deepest_node = a;
+            }
         }
-        if !changed && deepest <= options.tolerance {
+        if changed == 0 && deepest <= options.tolerance {
             solver.release();
             return Ok(ContactSolution {
                 u,
@@ -264,6 +394,13 @@ pub fn solve_static_contact(
                 iterations: it,
                 penetration: deepest,
                 tolerance: options.tolerance,
+                node_label: model
+                    .mesh
+                    .node_labels
+                    .get(deepest_node)
+                    .copied()
+                    .unwrap_or(0),
+                changed,
             });
         }
     }
@@ -271,5 +408,7 @@ pub fn solve_static_contact(
         iterations: options.max_iterations,
         penetration: f64::NAN,
         tolerance: options.tolerance,
+        node_label: 0,
+        changed: 0,
     })
 }

@@ -1,100 +1,321 @@
-//! Mucosa sliding: the inner surfaces of the lips and cheeks over the teeth and the oral
-//! cavity (`FREE_INNER`) are not glued to bone or teeth; they slide without friction on the
-//! moving bone and teeth surface ([`maxillo_fem::contact`]). Published models predict
-//! the lips within 2 mm only when the lips can slide (Kim et al. 2017, 2021).
+//! The model's own bone and teeth surface, and the soft tissue sliding on it.
 //!
-//! The obstacle is the parametric head's bone and teeth (the generic atlas's own
-//! anatomy), each point moved by the rigid motion of the segment it belongs to: teeth above
-//! the occlusal level (halfway between the incisor tips) with the upper jaw, below it with
-//! the mandible. A patient model has no parametric head: there the mucosa stays free
-//! (no contact).
+//! The obstacle is the model's inner surface where it rests on bone or teeth: the element
+//! faces whose nodes are all bone-attached (`SKULL_FIXED`, `MAXILLA`, `MANDIBLE`) or
+//! `FREE_INNER` nodes over a tooth crown (the mucosa lies on the teeth at rest). Each of
+//! its nodes moves with the rigid motion of the segment it belongs to ([`BoneSurface`]),
+//! so the surface moves with the segments on the generic atlas and on a matched patient
+//! alike; a face across an osteotomy line is stretched over the step. The `FREE_INNER`
+//! nodes over the cheeks' oral cavity rest on nothing and are not part of it.
+//!
+//! Two ways of sliding on it ([`maxillo_fem::contact`]):
+//! - **Ties** (bilateral, linear): the soft tissue over the anterior maxilla above A point,
+//!   which a Le Fort I access releases from the bone (vestibular incision at the depth of
+//!   the vestibule, subperiosteal degloving up to the piriform aperture), is held on the
+//!   bone's tangent plane, free along it. Always on: linear in the bone motion, so the
+//!   planner superposes it exactly.
+//! - **Contact** (unilateral, `--sliding`): the mucosa over the teeth (the lips' and
+//!   cheeks' inner surface, Kim et al. 2017, 2021) stays outside the moved bone and teeth,
+//!   frictionless, instead of being free to pass into them.
 
-use maxillo_fem::contact::Obstacle;
+use maxillo_fem::contact::{Obstacle, Tie};
+use maxillo_fem::element::faces;
+use maxillo_fem::model::Model;
 
 use super::predict::{Kinematics, RigidMotion, SurgeryModel};
 use super::segments::Jaw;
-use crate::anatomy::{gradient, project, BoneSegment, Head, P3};
 
 /// How far from the surface a node may be for the obstacle to see it, mm.
 const REACH: f64 = 15.0;
+/// A node more than this inside the surface is beyond its edge, not in it, mm (the
+/// tissue behind the surface patch's border).
+const DEPTH: f64 = 5.0;
 
-/// The bone and teeth of `head`, moved by `motions`.
-pub struct MovingJaws<'a> {
-    pub head: &'a Head,
-    pub surgery: &'a SurgeryModel,
-    pub motions: &'a [RigidMotion],
-    /// Height separating upper from lower teeth, mm.
-    pub occlusal_z: f64,
+/// The model's bone and teeth surface at rest.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoneSurface {
+    /// Triangles (node indices), ordered so `(b - a) x (c - a)` points out of the bone
+    /// into the soft tissue.
+    pub triangles: Vec<[usize; 3]>,
+    /// The jaw each node of the surface moves with (`None` off the surface).
+    pub jaw: Vec<Option<Jaw>>,
+    /// The `FREE_INNER` nodes over the teeth (they slide in contact), sorted.
+    pub teeth: Vec<usize>,
 }
 
-impl MovingJaws<'_> {
-    fn sdf(&self, p: P3) -> f64 {
-        self.head.bone_sdf(p).min(self.head.teeth_sdf(p))
-    }
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn unit(v: [f64; 3]) -> Option<[f64; 3]> {
+    let l = dot(v, v).sqrt();
+    (l > 0.0 && l.is_finite()).then(|| v.map(|x| x / l))
+}
 
-    fn jaw(&self, p: P3) -> Jaw {
-        let mandible = self.head.segment_sdf(BoneSegment::Mandible, p);
-        let upper = [
-            BoneSegment::Maxilla,
-            BoneSegment::Cranium,
-            BoneSegment::ZygomaticArches,
-        ]
-        .iter()
-        .map(|&s| self.head.segment_sdf(s, p))
-        .fold(f64::INFINITY, f64::min);
-        let teeth = self.head.teeth_sdf(p);
-        if teeth < mandible.min(upper) {
-            if p[2] < self.occlusal_z {
-                Jaw::Lower
-            } else {
-                Jaw::Upper
+impl BoneSurface {
+    /// The surface of `model`: `bone` and `bone_jaw` its bone-attached nodes and their
+    /// jaws, `teeth` the `FREE_INNER` nodes over a tooth crown with the jaw of that tooth.
+    pub fn new(
+        model: &Model,
+        bone: &[usize],
+        bone_jaw: &[Jaw],
+        teeth: &[(usize, Jaw)],
+    ) -> BoneSurface {
+        let nn = model.mesh.num_nodes();
+        let mut jaw = vec![None; nn];
+        for (&a, &j) in bone.iter().zip(bone_jaw) {
+            jaw[a] = Some(j);
+        }
+        for &(a, j) in teeth {
+            if a < nn {
+                jaw[a] = Some(j);
             }
-        } else if mandible < upper {
-            Jaw::Lower
-        } else {
-            Jaw::Upper
+        }
+        let mesh = &model.mesh;
+        let mut count: std::collections::HashMap<Vec<usize>, (usize, usize, Vec<usize>)> =
+            std::collections::HashMap::new();
+        for (e, el) in mesh.elements.iter().enumerate() {
+            for f in 0..faces::face_count(el.kind.shape) {
+                let Some(local) = faces::face_nodes(el.kind.shape, f) else {
+                    continue;
+                };
+                let nodes: Vec<usize> = local
+                    .iter()
+                    .filter_map(|&k| el.nodes.get(k).copied())
+                    .collect();
+                let mut key = nodes.clone();
+                key.sort_unstable();
+                key.dedup();
+                count.entry(key).or_insert((0, e, nodes)).0 += 1;
+            }
+        }
+        let centroid = |nodes: &[usize]| {
+            let mut c = [0.0; 3];
+            for &a in nodes {
+                for k in 0..3 {
+                    c[k] += mesh.coords[a][k] / nodes.len() as f64;
+                }
+            }
+            c
+        };
+        let mut triangles = Vec::new();
+        let mut keys: Vec<_> = count.into_iter().collect();
+        keys.sort_by(|a, b| a.0.cmp(&b.0));
+        for (key, (n, e, nodes)) in keys {
+            if n != 1 || key.len() < 3 || key.iter().any(|&a| jaw[a].is_none()) {
+                continue;
+            }
+            let inside = centroid(&mesh.elements[e].nodes);
+            for k in 1..nodes.len() - 1 {
+                let mut t = [nodes[0], nodes[k], nodes[k + 1]];
+                let [a, b, c] = t.map(|i| mesh.coords[i]);
+                let nrm = cross(sub(b, a), sub(c, a));
+                // toward the tissue (the element's centre)
+                if dot(nrm, sub(inside, a)) < 0.0 {
+                    t.swap(1, 2);
+                }
+                triangles.push(t);
+            }
+        }
+        let mut teeth: Vec<usize> = teeth.iter().map(|&(a, _)| a).collect();
+        teeth.sort_unstable();
+        teeth.dedup();
+        BoneSurface {
+            triangles,
+            jaw,
+            teeth,
         }
     }
 
-    fn moved(&self, p: P3) -> P3 {
-        let d = self
-            .surgery
-            .bone_displacement(self.jaw(p), p, self.motions, Kinematics::Exact);
-        [p[0] + d[0], p[1] + d[1], p[2] + d[2]]
+    /// The surface moved by `motions`.
+    pub fn moved(
+        &self,
+        surgery: &SurgeryModel,
+        motions: &[RigidMotion],
+        kinematics: Kinematics,
+    ) -> MovedSurface {
+        let coords = &surgery.model.mesh.coords;
+        let mut at = vec![[0.0; 3]; coords.len()];
+        for (a, j) in self.jaw.iter().enumerate() {
+            if let Some(j) = j {
+                let d = surgery.bone_displacement(*j, coords[a], motions, kinematics);
+                at[a] = [0, 1, 2].map(|k| coords[a][k] + d[k]);
+            }
+        }
+        let mut tris = Vec::with_capacity(self.triangles.len());
+        let mut normals = Vec::with_capacity(self.triangles.len());
+        for t in &self.triangles {
+            let p = t.map(|i| at[i]);
+            if let Some(n) = unit(cross(sub(p[1], p[0]), sub(p[2], p[0]))) {
+                tris.push(p);
+                normals.push(n);
+            }
+        }
+        MovedSurface { tris, normals }
+    }
+
+    /// The outward unit normal at node `a` at rest (area-weighted over its triangles).
+    pub fn node_normal(&self, coords: &[[f64; 3]], a: usize) -> Option<[f64; 3]> {
+        let mut n = [0.0; 3];
+        for t in self.triangles.iter().filter(|t| t.contains(&a)) {
+            let [p, q, r] = t.map(|i| coords[i]);
+            let c = cross(sub(q, p), sub(r, p));
+            for k in 0..3 {
+                n[k] += c[k];
+            }
+        }
+        unit(n)
+    }
+
+    /// The ties holding `nodes` on the moved surface's tangent plane at their rest
+    /// position: the plane through the node's own bone point moved, its normal rotated
+    /// with it (at rest for [`Kinematics::Linearised`], what the planner superposes).
+    pub fn ties(
+        &self,
+        surgery: &SurgeryModel,
+        nodes: &[usize],
+        motions: &[RigidMotion],
+        kinematics: Kinematics,
+    ) -> Vec<Tie> {
+        let coords = &surgery.model.mesh.coords;
+        nodes
+            .iter()
+            .filter_map(|&a| {
+                let jaw = self.jaw.get(a).copied().flatten()?;
+                let n0 = self.node_normal(coords, a)?;
+                let x = coords[a];
+                let d = surgery.bone_displacement(jaw, x, motions, kinematics);
+                let point = [0, 1, 2].map(|k| x[k] + d[k]);
+                let normal = match kinematics {
+                    Kinematics::Linearised => n0,
+                    Kinematics::Exact => {
+                        let tip = [0, 1, 2].map(|k| x[k] + n0[k]);
+                        let dt = surgery.bone_displacement(jaw, tip, motions, kinematics);
+                        unit([0, 1, 2].map(|k| tip[k] + dt[k] - point[k])).unwrap_or(n0)
+                    }
+                };
+                Some(Tie {
+                    node: a,
+                    point,
+                    normal,
+                })
+            })
+            .collect()
     }
 }
 
-impl Obstacle for MovingJaws<'_> {
-    fn closest(&self, x: [f64; 3]) -> Option<([f64; 3], [f64; 3])> {
-        let f = |p: P3| self.sdf(p);
-        if f(x).abs() > REACH && self.motions.is_empty() {
-            return None;
-        }
-        // the surface point before surgery whose moved image is nearest: a fixed point
-        let mut c0 = project(&f, x)?;
-        for _ in 0..3 {
-            let c = self.moved(c0);
-            let back = [0, 1, 2].map(|k| x[k] - (c[k] - c0[k]));
-            c0 = project(&f, back)?;
-        }
-        let g = gradient(&f, c0, 0.05);
-        let len = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
-        if len.is_nan() || len <= 0.0 {
-            return None;
-        }
-        let n0 = g.map(|v| v / len);
-        let c = self.moved(c0);
-        let tip = self.moved([0, 1, 2].map(|k| c0[k] + n0[k]));
-        let n = [0, 1, 2].map(|k| tip[k] - c[k]);
-        let ln = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        if (c[0] - x[0])
-            .abs()
-            .max((c[1] - x[1]).abs())
-            .max((c[2] - x[2]).abs())
-            > REACH
-        {
-            return None;
-        }
-        Some((c, n.map(|v| v / ln)))
+/// The bone and teeth surface after the motions: triangles and their outward normals.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MovedSurface {
+    pub tris: Vec<[[f64; 3]; 3]>,
+    pub normals: Vec<[f64; 3]>,
+}
+
+/// The closest point of triangle `t` to `p` (Ericson, Real-Time Collision Detection 5.1.5).
+fn closest_on_triangle(p: [f64; 3], t: &[[f64; 3]; 3]) -> [f64; 3] {
+    let [a, b, c] = *t;
+    let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
+    let (d1, d2) = (dot(ab, ap), dot(ac, ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
     }
+    let bp = sub(p, b);
+    let (d3, d4) = (dot(ab, bp), dot(ac, bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return [0, 1, 2].map(|k| a[k] + v * ab[k]);
+    }
+    let cp = sub(p, c);
+    let (d5, d6) = (dot(ab, cp), dot(ac, cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return [0, 1, 2].map(|k| a[k] + w * ac[k]);
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return [0, 1, 2].map(|k| b[k] + w * (c[k] - b[k]));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let (v, w) = (vb * denom, vc * denom);
+    [0, 1, 2].map(|k| a[k] + ab[k] * v + ac[k] * w)
+}
+
+impl MovedSurface {
+    /// The signed distance of `x` along the nearest triangle's normal (negative: inside
+    /// the bone or teeth), `None` out of reach or beyond the surface's edge.
+    pub fn gap(&self, x: [f64; 3]) -> Option<f64> {
+        let (c, n) = self.closest(x)?;
+        let g = dot(n, sub(x, c));
+        (g > -DEPTH).then_some(g)
+    }
+}
+
+impl Obstacle for MovedSurface {
+    fn closest(&self, x: [f64; 3]) -> Option<([f64; 3], [f64; 3])> {
+        let mut best: Option<(f64, usize, [f64; 3])> = None;
+        for (i, t) in self.tris.iter().enumerate() {
+            // cheap reject: the triangle's bounding box farther than the best so far
+            let far = (0..3).any(|k| {
+                let lo = t[0][k].min(t[1][k]).min(t[2][k]);
+                let hi = t[0][k].max(t[1][k]).max(t[2][k]);
+                x[k] < lo - REACH || x[k] > hi + REACH
+            });
+            if far {
+                continue;
+            }
+            let c = closest_on_triangle(x, t);
+            let d = dot(sub(x, c), sub(x, c));
+            if best.is_none_or(|b| d < b.0) {
+                best = Some((d, i, c));
+            }
+        }
+        let (d, i, c) = best?;
+        (d.sqrt() <= REACH).then_some((c, self.normals[i]))
+    }
+}
+
+/// The `FREE_INNER` nodes of the generic `atlas` that rest on a tooth crown (within
+/// 1 mm of the head's teeth, as the atlas made them free), each with the jaw of the
+/// nearer segment (the upper teeth belong to the maxilla, the lower to the mandible).
+/// A matched patient keeps the atlas's numbering, so the same nodes are its teeth's.
+pub fn teeth_of_atlas(atlas: &crate::atlas::Atlas) -> Vec<(usize, Jaw)> {
+    use crate::anatomy::{BoneSegment, Head};
+    let Ok(head) = Head::new(atlas.params.head) else {
+        return Vec::new();
+    };
+    let coords = &atlas.model.mesh.coords;
+    atlas
+        .model
+        .node_sets
+        .get("FREE_INNER")
+        .map(|v| {
+            v.iter()
+                .filter(|&&a| head.teeth_sdf(coords[a]) < 1.0)
+                .map(|&a| {
+                    let p = coords[a];
+                    let up = head.segment_sdf(BoneSegment::Maxilla, p);
+                    let lo = head.segment_sdf(BoneSegment::Mandible, p);
+                    (a, if up <= lo { Jaw::Upper } else { Jaw::Lower })
+                })
+                .collect()
+        })
+        .unwrap_or_default()
 }

@@ -6,6 +6,12 @@
 //!
 //! A rotation `w` about a pivot `q` is the rotation `w` about the default pivot `p` plus
 //! the translation `w x (p - q)`.
+//!
+//! The linear problem solved: the bone-attached nodes prescribed, the tissue released by
+//! the Le Fort I access tied to the bone's tangent plane at rest (bilateral, linear:
+//! [`SurgeryModel::ties`] with [`Kinematics::Linearised`]), the mucosa over the teeth free
+//! (no contact: unilateral contact is not linear in the motion). It equals
+//! [`SurgeryModel::predict`] without `sliding`, linearised, to round-off.
 
 use std::time::Instant;
 
@@ -15,7 +21,7 @@ use maxillo_fem::solve::SolveError;
 use rayon::prelude::*;
 
 use super::plan::Segment;
-use super::predict::{Kinematics, RigidMotion, SurgeryModel};
+use super::predict::{Deformation, Kinematics, Prediction, RigidMotion, SolveRecord, SurgeryModel};
 use super::segments;
 use super::OsteotomyError;
 
@@ -106,6 +112,28 @@ impl Planner {
         for b in blocks {
             coupling.extend(b?);
         }
+        // the released tissue's ties: the same penalty as the full solve's
+        let k_tie = maxillo_fem::contact::TIE_PENALTY_FACTOR
+            * maxillo_fem::contact::largest_diagonal(
+                &dofs,
+                solver.pattern(),
+                &values,
+                s.released.iter().copied(),
+            );
+        let coords = &model.mesh.coords;
+        if !s.released.is_empty() {
+            let mut scratch = vec![0.0; n];
+            let ties = s.ties(&[], Kinematics::Linearised);
+            maxillo_fem::contact::add_ties(
+                &dofs,
+                solver.pattern(),
+                coords,
+                &ties,
+                k_tie,
+                Some(&mut values),
+                &mut scratch,
+            );
+        }
         let time_assemble = t.elapsed().as_secs_f64();
         let t = Instant::now();
         solver
@@ -142,6 +170,18 @@ impl Planner {
                 let mut b = vec![0.0; n];
                 for &(r, c, v) in &coupling {
                     b[r] -= v * g[c];
+                }
+                if !s.released.is_empty() {
+                    let ties = s.ties(&[unit], Kinematics::Linearised);
+                    maxillo_fem::contact::add_ties(
+                        &dofs,
+                        solver.pattern(),
+                        coords,
+                        &ties,
+                        k_tie,
+                        None,
+                        &mut b,
+                    );
                 }
                 solver.solve_in_place(&mut b);
                 let mut u = vec![0.0; dofs.dofs.len()];
@@ -198,5 +238,39 @@ impl Planner {
             }
         }
         u
+    }
+}
+
+impl Planner {
+    /// The fast prediction of the motions as a [`Prediction`]: the combined responses,
+    /// the landmarks and ratios measured on them (small rotations linearised), the
+    /// penetration into the moved bone and teeth.
+    pub fn prediction(&self, surgery: &SurgeryModel, motions: &[RigidMotion]) -> Prediction {
+        let t = Instant::now();
+        let u = self.predict(motions);
+        let time_s = t.elapsed().as_secs_f64();
+        let (landmarks, ratios) = surgery.assess(motions, Kinematics::Linearised, &u);
+        let moved = surgery.surface.moved(surgery, motions, Kinematics::Exact);
+        let max_penetration_mm = Some(surgery.penetration(&moved, &u));
+        Prediction {
+            motions: motions.to_vec(),
+            landmarks,
+            ratios,
+            solve: SolveRecord {
+                deformation: Deformation::Linear,
+                sliding: false,
+                contact_iterations: 0,
+                contact_nodes: 0,
+                tied_nodes: surgery.released.len(),
+                max_penetration_mm,
+                equations: self.equations,
+                prescribed_nodes: surgery.segments.bone.len() - surgery.released.len()
+                    + surgery.cap_top.len(),
+                increments: 0,
+                time_s,
+            },
+            step: surgery.step("OSTEOTOMY", motions, Kinematics::Linearised),
+            u,
+        }
     }
 }

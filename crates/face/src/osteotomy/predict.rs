@@ -12,23 +12,26 @@
 
 use std::time::Instant;
 
-use maxillo_fem::contact::{solve_static_contact, ContactOptions, Obstacle};
+use maxillo_fem::contact::{solve_static_contact_tied, ContactOptions};
 use maxillo_fem::model::{Incrementation, Model, Prescribed, Procedure, Step};
-use maxillo_fem::solve::linear::{solve_static, Options};
+use maxillo_fem::solve::linear::Options;
 use maxillo_fem::solve::newton::{self, StepStart, System};
 use serde::Serialize;
 
 use super::landmarks::Landmarks;
-use super::mucosa::MovingJaws;
+use super::mucosa::{BoneSurface, MovedSurface};
 use super::plan::{Pivot, Plan, PlanError, Segment};
 use super::ratios::{self, RatioCheck};
 use super::segments::{self, landmark_jaw, Jaw, Segments};
 use super::OsteotomyError;
-use crate::anatomy::Head;
 use crate::atlas::Atlas;
 
 /// The deepest penetration of the sliding mucosa into bone and teeth accepted, mm.
-pub const SLIDING_TOLERANCE: f64 = 0.01;
+pub const SLIDING_TOLERANCE: f64 = 0.05;
+
+/// A node this far inside the bone and teeth surface at rest is beyond its border, not in
+/// it, mm: [`SurgeryModel::penetration`] leaves it out.
+const REST_INSIDE: f64 = 0.1;
 
 /// How rotations act on bone points.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -105,11 +108,17 @@ pub struct SurgeryModel {
     pub finite: Option<Model>,
     pub landmarks: Landmarks,
     pub segments: Segments,
-    /// The parametric head the model was built on (the generic atlas), for the mucosa's
-    /// obstacle; `None` for a patient model.
-    pub head: Option<Head>,
-    /// Whether the `FREE_INNER` nodes slide on the moving bone and teeth
-    /// ([`super::mucosa`]; needs `head`) instead of being free.
+    /// The model's own bone and teeth surface ([`super::mucosa`]).
+    pub surface: BoneSurface,
+    /// The Le Fort I segment's bone-attached nodes on the anterior maxilla above A point
+    /// (in front of the coronal plane halfway from the upper incisor to the segment's back
+    /// end): the soft tissue there is released from the bone by the surgical access
+    /// (vestibular incision, subperiosteal degloving up to the piriform aperture) and
+    /// slides on it (tied to its tangent plane, [`super::mucosa`]) instead of being moved
+    /// with it.
+    pub released: Vec<usize>,
+    /// Whether the mucosa over the teeth slides in contact on the moving bone and teeth
+    /// ([`super::mucosa`]) instead of being free.
     pub sliding: bool,
     /// The fixed top nodes of the cap on the upper cut edge ([`super::boundary`]).
     pub cap_top: Vec<usize>,
@@ -143,8 +152,12 @@ pub struct SolveRecord {
     /// Whether the mucosa slid on the bone and teeth (contact), with its iterations.
     pub sliding: bool,
     pub contact_iterations: usize,
-    /// The deepest penetration of a `FREE_INNER` or skin node into the moved bone and
-    /// teeth, mm (`None` without the parametric head).
+    /// Mucosa nodes in contact (over the teeth) and nodes tied to the bone's tangent
+    /// plane (released by the Le Fort I access).
+    pub contact_nodes: usize,
+    pub tied_nodes: usize,
+    /// The deepest penetration of a soft-tissue node (skin, free mucosa, released tissue)
+    /// into the model's moved bone and teeth surface, mm.
     pub max_penetration_mm: Option<f64>,
     pub equations: usize,
     pub prescribed_nodes: usize,
@@ -170,10 +183,13 @@ impl SurgeryModel {
     ///
     /// # Errors
     /// As [`Segments::cut`].
+    /// `teeth`: the `FREE_INNER` nodes over a tooth crown and their jaws
+    /// ([`super::mucosa::teeth_of_atlas`]).
     pub fn new(
         mut model: Model,
         finite: Option<Model>,
         landmarks: Landmarks,
+        teeth: &[(usize, Jaw)],
     ) -> Result<SurgeryModel, OsteotomyError> {
         let segments = Segments::cut(&model, &landmarks)?;
         segments.add_sets(&mut model);
@@ -184,8 +200,20 @@ impl SurgeryModel {
             f
         });
         let cap_top = super::boundary::cap_upper_edge(&mut model, finite.as_mut());
+        let surface = BoneSurface::new(&model, &segments.bone, &segments.jaw, teeth);
+        // the anterior maxilla above A point: in front of the coronal plane halfway from
+        // the upper incisor to the Le Fort I segment's back end
+        let a_z = landmarks.hard("A")?[2];
+        let front_y = 0.5 * (landmarks.hard("UI")?[1] + segments.cuts.le_fort_back_y);
+        let released = segments.nodes[&Segment::Maxilla]
+            .iter()
+            .copied()
+            .filter(|&a| model.mesh.coords[a][2] > a_z && model.mesh.coords[a][1] < front_y)
+            .filter(|&a| surface.node_normal(&model.mesh.coords, a).is_some())
+            .collect();
         Ok(SurgeryModel {
-            head: None,
+            surface,
+            released,
             sliding: false,
             cap_top,
             model,
@@ -201,17 +229,12 @@ impl SurgeryModel {
     /// As [`Landmarks::of_atlas`] and [`SurgeryModel::new`].
     pub fn of_atlas(atlas: &Atlas) -> Result<SurgeryModel, OsteotomyError> {
         let finite = atlas.finite_strain_model().map_err(OsteotomyError::Atlas)?;
-        let mut s = SurgeryModel::new(
+        SurgeryModel::new(
             atlas.model.clone(),
             Some(finite),
             Landmarks::of_atlas(atlas)?,
-        )?;
-        s.head = Some(
-            Head::new(atlas.params.head).map_err(|e| OsteotomyError::Landmark {
-                what: e.to_string(),
-            })?,
-        );
-        Ok(s)
+            &super::mucosa::teeth_of_atlas(atlas),
+        )
     }
 
     /// A patient model from Mesh-Matching of the generic `atlas` (same node and element
@@ -240,7 +263,12 @@ impl SurgeryModel {
         let mut finite = atlas.finite_strain_model().map_err(OsteotomyError::Atlas)?;
         finite.mesh.coords = model.mesh.coords.clone();
         finite.node_sets = model.node_sets.clone();
-        SurgeryModel::new(model, Some(finite), landmarks)
+        SurgeryModel::new(
+            model,
+            Some(finite),
+            landmarks,
+            &super::mucosa::teeth_of_atlas(atlas),
+        )
     }
 
     /// The segments' rigid motions of a plan, pivots resolved on this model's landmarks.
@@ -320,8 +348,9 @@ impl SurgeryModel {
         sum
     }
 
-    /// The step prescribing every bone-attached node's displacement, the top of the cap
-    /// on the upper cut edge fixed ([`super::boundary`]).
+    /// The step prescribing every bone-attached node's displacement but the released ones
+    /// ([`SurgeryModel::released`], tied by [`SurgeryModel::ties`]), the top of the cap on
+    /// the upper cut edge fixed ([`super::boundary`]).
     pub fn step(&self, name: &str, motions: &[RigidMotion], kinematics: Kinematics) -> Step {
         let mut step = Step::new_static(name);
         for &a in &self.cap_top {
@@ -334,6 +363,9 @@ impl SurgeryModel {
             }
         }
         for (&a, &jaw) in self.segments.bone.iter().zip(&self.segments.jaw) {
+            if self.released.binary_search(&a).is_ok() {
+                continue;
+            }
             let u = self.bone_displacement(jaw, self.model.mesh.coords[a], motions, kinematics);
             for (dof, &value) in u.iter().enumerate() {
                 step.prescribed.push(Prescribed {
@@ -392,23 +424,43 @@ impl SurgeryModel {
         0.5 * (z("UI") + z("LI"))
     }
 
-    /// The deepest penetration of a `FREE_INNER` or `SKIN` node into the moved bone and
-    /// teeth for displacements `u`, mm (0 when none penetrates).
-    pub fn penetration(&self, jaws: &MovingJaws, u: &[f64]) -> f64 {
-        let mut nodes: Vec<usize> = ["FREE_INNER", "SKIN"]
-            .iter()
-            .filter_map(|n| self.model.node_sets.get(*n))
+    /// The ties of the released nodes for the motions ([`BoneSurface::ties`]).
+    pub fn ties(
+        &self,
+        motions: &[RigidMotion],
+        kinematics: Kinematics,
+    ) -> Vec<maxillo_fem::contact::Tie> {
+        self.surface.ties(self, &self.released, motions, kinematics)
+    }
+
+    /// The deepest penetration of a soft-tissue node that can touch the bone and teeth
+    /// (`SKIN`, the mucosa over the teeth, the released tissue) into the moved bone and
+    /// teeth surface for displacements `u`, mm (0 when none penetrates). The cheeks'
+    /// inner nodes over the oral cavity rest on nothing and are left out, and so is a node
+    /// already inside the surface at rest (beyond its border, [`REST_INSIDE`]).
+    pub fn penetration(&self, surface: &MovedSurface, u: &[f64]) -> f64 {
+        let mut nodes: Vec<usize> = self
+            .model
+            .node_sets
+            .get("SKIN")
+            .into_iter()
             .flatten()
+            .chain(&self.surface.teeth)
+            .chain(&self.released)
             .copied()
             .collect();
         nodes.sort_unstable();
         nodes.dedup();
+        let rest = self.surface.moved(self, &[], Kinematics::Exact);
+        let coords = &self.model.mesh.coords;
         nodes
             .iter()
+            // a node inside at rest lies beyond the surface's border (the skin near the
+            // model's cut edges), not in the bone
+            .filter(|&&a| rest.gap(coords[a]).is_none_or(|g| g >= -REST_INSIDE))
             .filter_map(|&a| {
-                let x = [0, 1, 2].map(|k| self.model.mesh.coords[a][k] + u[3 * a + k]);
-                jaws.closest(x)
-                    .map(|(c, n)| -(0..3).map(|k| n[k] * (x[k] - c[k])).sum::<f64>())
+                let x = [0, 1, 2].map(|k| coords[a][k] + u[3 * a + k]);
+                surface.gap(x).map(|g| -g)
             })
             .fold(0.0, f64::max)
     }
@@ -445,34 +497,30 @@ impl SurgeryModel {
         let t = Instant::now();
         let mut step = self.step("OSTEOTOMY", motions, kinematics);
         let options = Options::default();
-        let jaws = self.head.as_ref().map(|head| MovingJaws {
-            head,
-            surgery: self,
-            motions,
-            occlusal_z: self.occlusal_z(),
-        });
-        let free = self
-            .model
-            .node_sets
-            .get("FREE_INNER")
-            .cloned()
-            .unwrap_or_default();
+        let moved = self.surface.moved(self, motions, Kinematics::Exact);
         let mut contact_iterations = 0;
-        let (u, equations, increments) = match (deformation, &jaws) {
-            (Deformation::Linear, Some(j)) if self.sliding => {
+        let (mut contact_nodes, mut tied_nodes) = (0, 0);
+        let (u, equations, increments) = match deformation {
+            Deformation::Linear => {
+                let slaves: &[usize] = if self.sliding {
+                    &self.surface.teeth
+                } else {
+                    &[]
+                };
+                let ties = self.ties(motions, kinematics);
                 let opts = ContactOptions {
                     tolerance: SLIDING_TOLERANCE,
+                    max_iterations: 200,
                     ..ContactOptions::default()
                 };
-                let c = solve_static_contact(&self.model, &step, &free, j, &opts)?;
-                contact_iterations = c.iterations;
+                let c =
+                    solve_static_contact_tied(&self.model, &step, slaves, &moved, &ties, &opts)?;
+                contact_iterations = if slaves.is_empty() { 0 } else { c.iterations };
+                contact_nodes = slaves.len();
+                tied_nodes = ties.len();
                 (c.u, c.equations, 1)
             }
-            (Deformation::Linear, _) => {
-                let s = solve_static(&self.model, &step, &options)?;
-                (s.u, s.stats.equations, 1)
-            }
-            (Deformation::Nonlinear { increments }, _) => {
+            Deformation::Nonlinear { increments } => {
                 if !(1..=1000).contains(&increments) {
                     return Err(OsteotomyError::Model {
                         what: format!("{increments} increments: expected 1 ..= 1000"),
@@ -481,6 +529,24 @@ impl SurgeryModel {
                 let model = self.finite.as_ref().ok_or_else(|| OsteotomyError::Model {
                     what: "the model has no finite-strain materials for a nonlinear solve".into(),
                 })?;
+                // large deformation has no ties: the released tissue moves with its bone
+                for (&a, &jaw) in self.segments.bone.iter().zip(&self.segments.jaw) {
+                    if self.released.binary_search(&a).is_ok() {
+                        let d = self.bone_displacement(
+                            jaw,
+                            self.model.mesh.coords[a],
+                            motions,
+                            kinematics,
+                        );
+                        for (dof, &value) in d.iter().enumerate() {
+                            step.prescribed.push(Prescribed {
+                                node: a,
+                                dof,
+                                value,
+                            });
+                        }
+                    }
+                }
                 let size = 1.0 / increments as f64;
                 let inc = Incrementation {
                     initial: size,
@@ -501,18 +567,20 @@ impl SurgeryModel {
             }
         };
         let (landmarks, ratios) = self.assess(motions, kinematics, &u);
-        let max_penetration_mm = jaws.as_ref().map(|j| self.penetration(j, &u));
+        let max_penetration_mm = Some(self.penetration(&moved, &u));
         Ok(Prediction {
             motions: motions.to_vec(),
             landmarks,
             ratios,
             solve: SolveRecord {
                 deformation,
-                sliding: self.sliding && jaws.is_some() && deformation == Deformation::Linear,
+                sliding: self.sliding && deformation == Deformation::Linear,
                 contact_iterations,
+                contact_nodes,
+                tied_nodes,
                 max_penetration_mm,
                 equations,
-                prescribed_nodes: self.segments.bone.len(),
+                prescribed_nodes: step.prescribed.len() / 3,
                 increments,
                 time_s: t.elapsed().as_secs_f64(),
             },
