@@ -333,6 +333,26 @@ fn phantom_patients_from_face_match() {
             s["solver"]["max_penetration_mm"]
         );
         assert!(s["pronasale"].as_str().unwrap().contains("no nose"));
+        let slide = dir.join("adv_sliding");
+        let o = maxillo(&[
+            "face",
+            "osteotomy",
+            "--model",
+            p(&model),
+            "--advance-mandible",
+            "5",
+            "--sliding",
+            "--out",
+            p(&slide),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let (s, l) = (summary(&slide), landmarks(&slide));
+        let pen = s["solver"]["max_penetration_mm"].as_f64().unwrap();
+        println!(
+            "{name}: mandible 5 mm, sliding: Pg'/Pg {:.3} B'/B {:.3} Li/LI {:.3} Sn {:.2} Ls {:.2} mm, penetration {pen:.3} mm",
+            s["ratios"]["Pg'/Pg"], s["ratios"]["B'/B"], s["ratios"]["Li/LI"], l["Sn"][6], l["Ls"][6]
+        );
+        assert!(pen <= 0.1, "{name}: sliding, penetration {pen} mm");
         for sliding in [false, true] {
             let lf = dir.join(format!("lf{sliding}"));
             let mut args = vec![

@@ -330,7 +330,9 @@ fn mucosa_slides_on_the_teeth_without_penetrating() {
         assert!(p.solve.sliding && p.solve.contact_iterations >= 2);
         let pen = p.solve.max_penetration_mm.unwrap();
         println!(
-            "{text:?}: free mucosa penetrates {pen_free:.3} mm, sliding {pen:.4} mm; ratios {:?}",
+            "{text:?}: free mucosa penetrates {pen_free:.3} mm, sliding {pen:.4} mm; Sn {:.2} Ls {:.2} mm; ratios {:?}",
+            norm(moved(&p, "Sn")),
+            norm(moved(&p, "Ls")),
             p.ratios
                 .iter()
                 .map(|r| (r.name, r.value))

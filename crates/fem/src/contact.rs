@@ -8,8 +8,10 @@
 //! surface, so a node slides freely. Each iteration solves the linear system with
 //! `k n n^T` added at the active nodes, then updates `lambda <- max(0, lambda - k g)`,
 //! the active set (nodes with `p > 0`, and nodes that penetrate) and each node's `c` and
-//! `n` (the closest point follows the sliding node). It stops when the active set is
-//! unchanged and no node penetrates deeper than the tolerance.
+//! `n` (the closest point follows the sliding node). It stops when no node penetrates
+//! deeper than the tolerance and the active set is unchanged but for nodes within the
+//! tolerance of their surface (which may flip between touching and not without changing
+//! the answer beyond it).
 //!
 //! Bilateral frictionless ties ([`Tie`]) keep a node on a plane (`n . (x - c) = 0`): free
 //! along it, held across it, by a penalty `k_tie n n^T` without a multiplier, so a tie is
@@ -357,7 +359,9 @@ pub fn solve_static_contact_tied(
             let g = frame[i].map_or(f64::INFINITY, |f| gap_of(x, &f));
             let p = lambda[i] - penalty * g;
             let now = if active[i] { p > 0.0 } else { g < 0.0 };
-            if now != active[i] {
+            // a change counts when the node is off its surface by more than the
+            // tolerance: one touching within it may flip without changing the answer
+            if now != active[i] && g.abs() > options.tolerance {
                 changed += 1;
             }
             // a node that comes into contact starts with no multiplier: the penalty
