@@ -27,7 +27,9 @@ pub struct Args {
     pub model: Option<PathBuf>,
 }
 
-const FORMAT: &str = "maxillo unit responses 1";
+/// Version 2: the released subnasal tissue is tied to the bone (version 1 moved it with
+/// the Le Fort I segment).
+const FORMAT: &str = "maxillo unit responses 2";
 
 /// A fingerprint of the model's node positions: node count and the sum of |coordinates|.
 fn fingerprint(s: &SurgeryModel) -> (usize, f64) {
@@ -67,6 +69,7 @@ pub fn run(a: &Args) -> Result<Value> {
         "segments": planner.segments,
         "pivots_mm": planner.pivots,
         "equations": planner.equations,
+        "problem": "linear static: bone-attached nodes prescribed, the soft tissue over the anterior maxilla above A point tied to the bone's tangent plane at rest, the mucosa over the teeth free (no contact)",
     });
     output::write_json(&a.out.join("response.json"), &meta)?;
     let summary = json!({
