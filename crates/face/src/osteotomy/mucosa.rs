@@ -12,11 +12,13 @@
 //! - **Ties** (bilateral, linear): the soft tissue over the anterior maxilla above A point,
 //!   which a Le Fort I access releases from the bone (vestibular incision at the depth of
 //!   the vestibule, subperiosteal degloving up to the piriform aperture), is held on the
-//!   bone's tangent plane, free along it. Always on: linear in the bone motion, so the
-//!   planner superposes it exactly.
+//!   bone's tangent plane, free along it. Without contact: linear in the bone motion, so
+//!   the planner superposes it exactly.
 //! - **Contact** (unilateral, `--sliding`): the mucosa over the teeth (the lips' and
-//!   cheeks' inner surface, Kim et al. 2017, 2021) stays outside the moved bone and teeth,
-//!   frictionless, instead of being free to pass into them.
+//!   cheeks' inner surface, Kim et al. 2017, 2021) and the released tissue stay outside the
+//!   moved bone and teeth, frictionless (the released tissue may then leave the bone and
+//!   follows its curvature instead of its tangent plane), instead of the mucosa being free
+//!   to pass into them.
 
 use maxillo_fem::contact::{Obstacle, Tie};
 use maxillo_fem::element::faces;

@@ -117,8 +117,9 @@ pub struct SurgeryModel {
     /// slides on it (tied to its tangent plane, [`super::mucosa`]) instead of being moved
     /// with it.
     pub released: Vec<usize>,
-    /// Whether the mucosa over the teeth slides in contact on the moving bone and teeth
-    /// ([`super::mucosa`]) instead of being free.
+    /// Whether the mucosa over the teeth and the released tissue slide in contact on the
+    /// moving bone and teeth ([`super::mucosa`]) instead of the mucosa being free and the
+    /// released tissue tied.
     pub sliding: bool,
     /// The fixed top nodes of the cap on the upper cut edge ([`super::boundary`]).
     pub cap_top: Vec<usize>,
@@ -502,12 +503,23 @@ impl SurgeryModel {
         let (mut contact_nodes, mut tied_nodes) = (0, 0);
         let (u, equations, increments) = match deformation {
             Deformation::Linear => {
-                let slaves: &[usize] = if self.sliding {
-                    &self.surface.teeth
+                // sliding: the released tissue in contact too (it may leave the bone and
+                // follows its curvature); otherwise tied to the tangent plane (linear)
+                let (slaves, ties) = if self.sliding {
+                    let mut v: Vec<usize> = self
+                        .surface
+                        .teeth
+                        .iter()
+                        .chain(&self.released)
+                        .copied()
+                        .collect();
+                    v.sort_unstable();
+                    v.dedup();
+                    (v, Vec::new())
                 } else {
-                    &[]
+                    (Vec::new(), self.ties(motions, kinematics))
                 };
-                let ties = self.ties(motions, kinematics);
+                let slaves = &slaves[..];
                 let opts = ContactOptions {
                     tolerance: SLIDING_TOLERANCE,
                     max_iterations: 200,
