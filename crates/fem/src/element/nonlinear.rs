@@ -521,53 +521,72 @@ fn evaluate(
         }
     }
     if hybrid {
-        let minv = m
-            .clone()
-            .try_inverse()
-            .ok_or(ElementError::NonPositiveJacobian {
-                det: 0.0,
-                location: "pressure projection (degenerate element)".into(),
-            })?;
-        let theta_c = &minv * &gj;
-        let mut h = DVector::<f64>::zeros(np);
-        let mut hh = DMatrix::<f64>::zeros(np, np);
-        for p in &r.points {
-            let psi = DVector::from_column_slice(&p.psi);
-            let theta = psi.dot(&theta_c);
-            if not_positive(theta) {
-                return Err(NonlinearError::Inverted {
-                    det_f: theta,
-                    point: 0,
-                });
-            }
-            let vol = law.volumetric(theta);
-            h += &psi * (vol.first * p.dv);
-            hh += &psi * psi.transpose() * (vol.second * p.dv);
-        }
-        let p_c = &minv * &h;
-        f += g.transpose() * &p_c;
-        if let Some(k) = k.as_mut() {
-            let mg = &minv * &g;
-            *k += mg.transpose() * (&hh * &mg);
-            for (p, (J, d)) in r.points.iter().zip(&spatial) {
-                let pr: f64 = p.psi.iter().zip(p_c.iter()).map(|(a, b)| a * b).sum();
-                let s = pr * J * p.dv;
-                for a in 0..nn {
-                    for bb in 0..nn {
-                        for kk in 0..dpn {
-                            for l in 0..dpn {
-                                k[(a * dpn + kk, bb * dpn + l)] +=
-                                    s * (d[a][kk] * d[bb][l] - d[a][l] * d[bb][kk]);
-                            }
-                        }
-                    }
-                }
-            }
-        }
+        condense_pressure(r, law, &m, &g, &gj, &spatial, &mut f, k.as_mut())?;
     }
     if let Some(k) = k.as_mut() {
         let sym = 0.5 * (&*k + k.transpose());
         *k = sym;
     }
     Ok((f, k))
+}
+
+/// The hybrid element's pressure terms: the projected dilatation theta = psi . M^-1 (int
+/// psi J), the pressure from the law's volumetric part at theta, its force G^T p and, with
+/// `k`, its tangent (the condensed volumetric stiffness and the pressure's geometric term).
+#[allow(non_snake_case)]
+fn condense_pressure(
+    r: &Reference,
+    law: &dyn Hyperelastic,
+    m: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    gj: &DVector<f64>,
+    spatial: &[(f64, Vec<[f64; 3]>)],
+    f: &mut DVector<f64>,
+    k: Option<&mut DMatrix<f64>>,
+) -> Result<(), NonlinearError> {
+    let (dpn, nn, np) = (r.dpn, r.nodes + r.bubbles, r.np);
+    let minv = m
+        .clone()
+        .try_inverse()
+        .ok_or(ElementError::NonPositiveJacobian {
+            det: 0.0,
+            location: "pressure projection (degenerate element)".into(),
+        })?;
+    let theta_c = &minv * gj;
+    let mut h = DVector::<f64>::zeros(np);
+    let mut hh = DMatrix::<f64>::zeros(np, np);
+    for p in &r.points {
+        let psi = DVector::from_column_slice(&p.psi);
+        let theta = psi.dot(&theta_c);
+        if not_positive(theta) {
+            return Err(NonlinearError::Inverted {
+                det_f: theta,
+                point: 0,
+            });
+        }
+        let vol = law.volumetric(theta);
+        h += &psi * (vol.first * p.dv);
+        hh += &psi * psi.transpose() * (vol.second * p.dv);
+    }
+    let p_c = &minv * &h;
+    *f += g.transpose() * &p_c;
+    if let Some(k) = k {
+        let mg = &minv * g;
+        *k += mg.transpose() * (&hh * &mg);
+        for (p, (J, d)) in r.points.iter().zip(spatial) {
+            let pr: f64 = p.psi.iter().zip(p_c.iter()).map(|(a, b)| a * b).sum();
+            let s = pr * J * p.dv;
+            for a in 0..nn {
+                for bb in 0..nn {
+                    for kk in 0..dpn {
+                        for l in 0..dpn {
+                            k[(a * dpn + kk, bb * dpn + l)] +=
+                                s * (d[a][kk] * d[bb][l] - d[a][l] * d[bb][kk]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
 }
