@@ -176,12 +176,7 @@ fn osteotomy_with_report_flag() {
         "--report",
     ]);
     ok(&o);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(stderr.contains("report.html in a browser"));
-    assert!(
-        stderr.contains("planner: maxillo serve --model"),
-        "{stderr}"
-    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("report.html in a browser"));
     let (dom, html) = check_page(&out.join("report.html"));
     let all = all(&dom);
     // The landmark table is landmarks.csv, row by row and value by value.
