@@ -12,6 +12,8 @@
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
+use maxillo_fem::mesh::Mesh;
+
 use maxillo_fem::element::{faces, ElementType, Shape};
 use maxillo_fem::mesh::Element;
 use maxillo_fem::model::Model;
@@ -30,18 +32,9 @@ pub const CAP_FIXED: &str = "UPPER_CAP_FIXED";
 
 /// The faces of the upper cut edge (node lists, in the owning element's order) with the
 /// element owning each.
-pub fn upper_cut_faces(model: &Model) -> Vec<(usize, Vec<usize>)> {
-    let set = |n: &str| -> BTreeSet<usize> {
-        model
-            .node_sets
-            .get(n)
-            .map(|v| v.iter().copied().collect())
-            .unwrap_or_default()
-    };
-    let skin = set("SKIN");
-    let inner = set("INNER");
-    let lips: BTreeSet<usize> = set("UPPER_LIP").union(&set("LOWER_LIP")).copied().collect();
-    let mesh = &model.mesh;
+/// The faces on the mesh's boundary (faces of one element only), sorted by their node
+/// sets: (sorted nodes, element, the face's nodes in the element's order).
+pub(crate) fn boundary_faces(mesh: &Mesh) -> Vec<(Vec<usize>, usize, Vec<usize>)> {
     // face key -> (count, element, nodes)
     let mut count: HashMap<Vec<usize>, (usize, usize, Vec<usize>)> = HashMap::new();
     for (e, el) in mesh.elements.iter().enumerate() {
@@ -59,28 +52,49 @@ pub fn upper_cut_faces(model: &Model) -> Vec<(usize, Vec<usize>)> {
             count.entry(key).or_insert((0, e, nodes)).0 += 1;
         }
     }
-    let centroid = |nodes: &[usize]| {
-        let mut c = [0.0; 3];
-        for &a in nodes {
-            for k in 0..3 {
-                c[k] += mesh.coords[a][k] / nodes.len() as f64;
-            }
+    let mut out: Vec<_> = count
+        .into_iter()
+        .filter(|(_, (n, _, _))| *n == 1)
+        .map(|(key, (_, e, nodes))| (key, e, nodes))
+        .collect();
+    out.sort_by(|a, b| a.0.cmp(&b.0));
+    out
+}
+
+/// The centroid of some of the mesh's nodes.
+pub(crate) fn centroid(mesh: &Mesh, nodes: &[usize]) -> [f64; 3] {
+    let mut c = [0.0; 3];
+    for &a in nodes {
+        for k in 0..3 {
+            c[k] += mesh.coords[a][k] / nodes.len() as f64;
         }
-        c
+    }
+    c
+}
+
+pub fn upper_cut_faces(model: &Model) -> Vec<(usize, Vec<usize>)> {
+    let set = |n: &str| -> BTreeSet<usize> {
+        model
+            .node_sets
+            .get(n)
+            .map(|v| v.iter().copied().collect())
+            .unwrap_or_default()
     };
+    let skin = set("SKIN");
+    let inner = set("INNER");
+    let lips: BTreeSet<usize> = set("UPPER_LIP").union(&set("LOWER_LIP")).copied().collect();
+    let mesh = &model.mesh;
     let mut out = Vec::new();
-    for (key, (n, e, nodes)) in &count {
+    for (key, e, nodes) in &boundary_faces(mesh) {
         let all = |s: &BTreeSet<usize>| key.iter().all(|a| s.contains(a));
-        if *n != 1
-            || key.len() < 3
-            || all(&skin)
-            || all(&inner)
-            || key.iter().any(|a| lips.contains(a))
-        {
+        if key.len() < 3 || all(&skin) || all(&inner) || key.iter().any(|a| lips.contains(a)) {
             continue;
         }
         // outward: from the element's centre through the face's
-        let (fc, ec) = (centroid(nodes), centroid(&mesh.elements[*e].nodes));
+        let (fc, ec) = (
+            centroid(mesh, nodes),
+            centroid(mesh, &mesh.elements[*e].nodes),
+        );
         let d = [0, 1, 2].map(|k| fc[k] - ec[k]);
         let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
         if len > 0.0 && d[2] / len > UPWARD {

@@ -21,9 +21,10 @@
 //!   to pass into them.
 
 use maxillo_fem::contact::{Obstacle, Tie};
-use maxillo_fem::element::faces;
+
 use maxillo_fem::model::Model;
 
+use super::boundary::{boundary_faces, centroid};
 use super::predict::{Kinematics, RigidMotion, SurgeryModel};
 use super::segments::Jaw;
 
@@ -83,40 +84,12 @@ impl BoneSurface {
             }
         }
         let mesh = &model.mesh;
-        let mut count: std::collections::HashMap<Vec<usize>, (usize, usize, Vec<usize>)> =
-            std::collections::HashMap::new();
-        for (e, el) in mesh.elements.iter().enumerate() {
-            for f in 0..faces::face_count(el.kind.shape) {
-                let Some(local) = faces::face_nodes(el.kind.shape, f) else {
-                    continue;
-                };
-                let nodes: Vec<usize> = local
-                    .iter()
-                    .filter_map(|&k| el.nodes.get(k).copied())
-                    .collect();
-                let mut key = nodes.clone();
-                key.sort_unstable();
-                key.dedup();
-                count.entry(key).or_insert((0, e, nodes)).0 += 1;
-            }
-        }
-        let centroid = |nodes: &[usize]| {
-            let mut c = [0.0; 3];
-            for &a in nodes {
-                for k in 0..3 {
-                    c[k] += mesh.coords[a][k] / nodes.len() as f64;
-                }
-            }
-            c
-        };
         let mut triangles = Vec::new();
-        let mut keys: Vec<_> = count.into_iter().collect();
-        keys.sort_by(|a, b| a.0.cmp(&b.0));
-        for (key, (n, e, nodes)) in keys {
-            if n != 1 || key.len() < 3 || key.iter().any(|&a| jaw[a].is_none()) {
+        for (key, e, nodes) in boundary_faces(mesh) {
+            if key.len() < 3 || key.iter().any(|&a| jaw[a].is_none()) {
                 continue;
             }
-            let inside = centroid(&mesh.elements[e].nodes);
+            let inside = centroid(mesh, &mesh.elements[e].nodes);
             for k in 1..nodes.len() - 1 {
                 let mut t = [nodes[0], nodes[k], nodes[k + 1]];
                 let [a, b, c] = t.map(|i| mesh.coords[i]);
