@@ -64,8 +64,8 @@ struct Level {
     size: LevelSize,
     inv_diag: Vec<f64>,
     smoother: Chebyshev,
+    /// The prolongator; the restriction is its transpose, applied without being stored.
     p: CsrMatrix,
-    r: CsrMatrix,
 }
 
 /// A smoothed-aggregation hierarchy, applied as one V-cycle per preconditioner call.
@@ -130,12 +130,13 @@ impl Amg {
             }
             let (t_prol, b_coarse, blocks_coarse) = tentative(&blocks, &agg, n_agg, &b, k);
             let p = if levels.len() < options.smoothed_levels {
-                smooth_prolongator(a, &inv_diag, largest, &t_prol)
+                let p = smooth_prolongator(a, &inv_diag, largest, &t_prol);
+                drop(t_prol);
+                p
             } else {
                 t_prol
             };
-            let r = p.transpose();
-            let coarse = r.multiply(&a.multiply(&p));
+            let coarse = galerkin(a, &p);
             let smoother = Chebyshev::new(options.smoothing_degree, largest);
             let size = LevelSize {
                 equations: a.rows,
@@ -147,7 +148,6 @@ impl Amg {
                 inv_diag,
                 smoother,
                 p,
-                r,
             });
             owned = Some(coarse);
             blocks = blocks_coarse;
@@ -188,12 +188,7 @@ impl Amg {
     pub fn bytes(&self) -> usize {
         self.levels
             .iter()
-            .map(|l| {
-                l.a.as_ref().map_or(0, CsrMatrix::bytes)
-                    + l.p.bytes()
-                    + l.r.bytes()
-                    + l.inv_diag.len() * 8
-            })
+            .map(|l| l.a.as_ref().map_or(0, CsrMatrix::bytes) + l.p.bytes() + l.inv_diag.len() * 8)
             .sum::<usize>()
             + self.coarse.factor_nnz() * 8
     }
@@ -221,12 +216,41 @@ impl Amg {
         level.smoother.smooth(a, g, b, x, true, &mut r, &mut d);
         a.mul_into(x, &mut r);
         r.iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
-        let mut rc = vec![0.0; level.r.rows];
-        level.r.mul_into(&r, &mut rc);
+        let mut rc = vec![0.0; level.p.cols];
+        level.p.mul_transpose_into(&r, &mut rc);
         let mut xc = vec![0.0; rc.len()];
         self.cycle(fine, l + 1, &rc, &mut xc);
         level.p.mul_add(1.0, &xc, x);
         level.smoother.smooth(a, g, b, x, false, &mut r, &mut d);
+    }
+}
+
+/// Coarse rows of one slice of the Galerkin product.
+const GALERKIN_SLICES: usize = 16;
+
+/// The Galerkin coarse operator P^T A P: A P first, then P^T A P in [`GALERKIN_SLICES`]
+/// slices of coarse rows, each from its slice of P^T alone, so neither all of P^T nor a
+/// second copy of the product is ever held.
+fn galerkin(a: &CsrMatrix, p: &CsrMatrix) -> CsrMatrix {
+    let ap = a.multiply(p);
+    let nc = p.cols;
+    let per = nc.div_ceil(GALERKIN_SLICES).max(1);
+    let mut row_ptr = Vec::with_capacity(nc + 1);
+    row_ptr.push(0);
+    let (mut col_idx, mut values) = (Vec::new(), Vec::new());
+    for first in (0..nc).step_by(per) {
+        let slice = p.transpose_rows(first, (first + per).min(nc)).multiply(&ap);
+        let offset = col_idx.len();
+        row_ptr.extend(slice.row_ptr[1..].iter().map(|q| q + offset));
+        col_idx.extend_from_slice(&slice.col_idx);
+        values.extend_from_slice(&slice.values);
+    }
+    CsrMatrix {
+        rows: nc,
+        cols: nc,
+        row_ptr,
+        col_idx,
+        values,
     }
 }
 

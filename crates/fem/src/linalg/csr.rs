@@ -12,6 +12,10 @@ use super::pattern::SymmetricPattern;
 const ROWS_PER_TASK: usize = 512;
 /// Entries per parallel task of the vector reductions.
 const ENTRIES_PER_TASK: usize = 8192;
+/// Fixed row ranges of [`CsrMatrix::mul_transpose_into`].
+const TRANSPOSE_CHUNKS: usize = 8;
+/// Row chunks of [`CsrMatrix::multiply`] computed together.
+const CHUNKS_PER_GROUP: usize = 32;
 
 /// A general sparse matrix by rows; column indices sorted within each row.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -144,6 +148,38 @@ impl CsrMatrix {
             });
     }
 
+    /// y = A^T x, without forming the transpose: the rows are split into
+    /// [`TRANSPOSE_CHUNKS`] fixed ranges, each summed into its own copy of y on the rayon
+    /// pool, and the copies are added in range order (bitwise identical for any thread
+    /// count). Meant for the restriction P^T of the multigrid hierarchy, whose result is
+    /// the short coarse vector.
+    ///
+    /// # Panics
+    /// If the lengths do not match the matrix.
+    pub fn mul_transpose_into(&self, x: &[f64], y: &mut [f64]) {
+        assert_eq!(x.len(), self.rows);
+        assert_eq!(y.len(), self.cols);
+        let per = self.rows.div_ceil(TRANSPOSE_CHUNKS).max(1);
+        let parts: Vec<Vec<f64>> = (0..TRANSPOSE_CHUNKS)
+            .into_par_iter()
+            .map(|c| {
+                let mut part = vec![0.0; self.cols];
+                let (start, end) = ((c * per).min(self.rows), ((c + 1) * per).min(self.rows));
+                for i in start..end {
+                    let xi = x[i];
+                    for p in self.row_ptr[i]..self.row_ptr[i + 1] {
+                        part[self.col_idx[p] as usize] += self.values[p] * xi;
+                    }
+                }
+                part
+            })
+            .collect();
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for part in parts {
+            y.iter_mut().zip(part).for_each(|(yi, v)| *yi += v);
+        }
+    }
+
     /// The transpose.
     pub fn transpose(&self) -> CsrMatrix {
         let mut count = vec![0usize; self.cols + 1];
@@ -174,74 +210,127 @@ impl CsrMatrix {
         }
     }
 
-    /// The product A B (Gustavson's row-by-row algorithm, rows in parallel).
+    /// The product A B (Gustavson's row-by-row algorithm, rows in parallel). The row
+    /// chunks are computed [`CHUNKS_PER_GROUP`] at a time and appended to the result, so
+    /// the chunks' own buffers never hold more than one group beside it.
     ///
     /// # Panics
     /// If the inner dimensions differ.
     pub fn multiply(&self, b: &CsrMatrix) -> CsrMatrix {
         assert_eq!(self.cols, b.rows);
         let starts: Vec<usize> = (0..self.rows).step_by(ROWS_PER_TASK).collect();
-        let parts: Vec<(Vec<usize>, Vec<u32>, Vec<f64>)> = starts
-            .into_par_iter()
-            .map_init(
-                || vec![usize::MAX; b.cols],
-                |marker, start| {
-                    let end = (start + ROWS_PER_TASK).min(self.rows);
-                    let mut lens = Vec::with_capacity(end - start);
-                    let mut cols: Vec<u32> = Vec::new();
-                    let mut vals: Vec<f64> = Vec::new();
-                    let mut order: Vec<(u32, f64)> = Vec::new();
-                    for i in start..end {
-                        let row_start = cols.len();
-                        for p in self.row_ptr[i]..self.row_ptr[i + 1] {
-                            let k = self.col_idx[p] as usize;
-                            let a = self.values[p];
-                            for q in b.row_ptr[k]..b.row_ptr[k + 1] {
-                                let j = b.col_idx[q] as usize;
-                                let m = marker[j];
-                                if m != usize::MAX && m >= row_start {
-                                    vals[m] += a * b.values[q];
-                                } else {
-                                    marker[j] = cols.len();
-                                    cols.push(j as u32);
-                                    vals.push(a * b.values[q]);
-                                }
-                            }
-                        }
-                        order.clear();
-                        order.extend(
-                            cols[row_start..]
-                                .iter()
-                                .copied()
-                                .zip(vals[row_start..].iter().copied()),
-                        );
-                        order.sort_unstable_by_key(|e| e.0);
-                        for (k, (c, v)) in order.iter().enumerate() {
-                            cols[row_start + k] = *c;
-                            vals[row_start + k] = *v;
-                            marker[*c as usize] = usize::MAX;
-                        }
-                        lens.push(cols.len() - row_start);
-                    }
-                    (lens, cols, vals)
-                },
-            )
-            .collect();
-        let nnz: usize = parts.iter().map(|p| p.1.len()).sum();
         let mut row_ptr = Vec::with_capacity(self.rows + 1);
         row_ptr.push(0);
-        let mut col_idx = Vec::with_capacity(nnz);
-        let mut values = Vec::with_capacity(nnz);
-        for (lens, cols, vals) in parts {
-            for l in lens {
-                row_ptr.push(row_ptr.last().copied().unwrap_or(0) + l);
+        let mut col_idx: Vec<u32> = Vec::new();
+        let mut values: Vec<f64> = Vec::new();
+        for group in starts.chunks(CHUNKS_PER_GROUP) {
+            let parts: Vec<(Vec<usize>, Vec<u32>, Vec<f64>)> = group
+                .par_iter()
+                .map_init(
+                    || vec![usize::MAX; b.cols],
+                    |marker, &start| self.multiply_rows(b, marker, start),
+                )
+                .collect();
+            for (lens, cols, vals) in parts {
+                for l in lens {
+                    row_ptr.push(row_ptr.last().copied().unwrap_or(0) + l);
+                }
+                col_idx.extend_from_slice(&cols);
+                values.extend_from_slice(&vals);
             }
-            col_idx.extend_from_slice(&cols);
-            values.extend_from_slice(&vals);
         }
+        col_idx.shrink_to_fit();
+        values.shrink_to_fit();
         CsrMatrix {
             rows: self.rows,
             cols: b.cols,
+            row_ptr,
+            col_idx,
+            values,
+        }
+    }
+
+    /// Rows `start..start + ROWS_PER_TASK` of A B: their lengths, columns and values.
+    fn multiply_rows(
+        &self,
+        b: &CsrMatrix,
+        marker: &mut [usize],
+        start: usize,
+    ) -> (Vec<usize>, Vec<u32>, Vec<f64>) {
+        let end = (start + ROWS_PER_TASK).min(self.rows);
+        let mut lens = Vec::with_capacity(end - start);
+        let mut cols: Vec<u32> = Vec::new();
+        let mut vals: Vec<f64> = Vec::new();
+        let mut order: Vec<(u32, f64)> = Vec::new();
+        for i in start..end {
+            let row_start = cols.len();
+            for p in self.row_ptr[i]..self.row_ptr[i + 1] {
+                let k = self.col_idx[p] as usize;
+                let a = self.values[p];
+                for q in b.row_ptr[k]..b.row_ptr[k + 1] {
+                    let j = b.col_idx[q] as usize;
+                    let m = marker[j];
+                    if m != usize::MAX && m >= row_start {
+                        vals[m] += a * b.values[q];
+                    } else {
+                        marker[j] = cols.len();
+                        cols.push(j as u32);
+                        vals.push(a * b.values[q]);
+                    }
+                }
+            }
+            order.clear();
+            order.extend(
+                cols[row_start..]
+                    .iter()
+                    .copied()
+                    .zip(vals[row_start..].iter().copied()),
+            );
+            order.sort_unstable_by_key(|e| e.0);
+            for (k, (c, v)) in order.iter().enumerate() {
+                cols[row_start + k] = *c;
+                vals[row_start + k] = *v;
+                marker[*c as usize] = usize::MAX;
+            }
+            lens.push(cols.len() - row_start);
+        }
+        (lens, cols, vals)
+    }
+
+    /// Rows `first..last` of the transpose (columns `first..last` of this matrix), found
+    /// by one pass over the rows: a slice of the transpose without forming all of it.
+    pub fn transpose_rows(&self, first: usize, last: usize) -> CsrMatrix {
+        let mut count = vec![0usize; last - first + 1];
+        for &c in &self.col_idx {
+            let c = c as usize;
+            if c >= first && c < last {
+                count[c - first + 1] += 1;
+            }
+        }
+        for j in 0..last - first {
+            count[j + 1] += count[j];
+        }
+        let row_ptr = count.clone();
+        let mut next = count;
+        let nnz = row_ptr[last - first];
+        let mut col_idx = vec![0u32; nnz];
+        let mut values = vec![0.0; nnz];
+        for i in 0..self.rows {
+            let (a, b) = (self.row_ptr[i], self.row_ptr[i + 1]);
+            let cols = &self.col_idx[a..b];
+            // Columns are sorted within a row: the range's entries are consecutive.
+            let lo = cols.partition_point(|&c| (c as usize) < first);
+            let hi = cols.partition_point(|&c| (c as usize) < last);
+            for p in a + lo..a + hi {
+                let j = self.col_idx[p] as usize - first;
+                col_idx[next[j]] = i as u32;
+                values[next[j]] = self.values[p];
+                next[j] += 1;
+            }
+        }
+        CsrMatrix {
+            rows: last - first,
+            cols: self.rows,
             row_ptr,
             col_idx,
             values,
@@ -299,4 +388,84 @@ pub fn axpby(a: f64, x: &[f64], b: f64, y: &mut [f64]) {
                 *yi = a * xi + b * *yi;
             }
         });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A rectangular matrix with a deterministic irregular pattern.
+    fn sample(rows: usize, cols: usize) -> CsrMatrix {
+        let mut row_ptr = vec![0];
+        let (mut col_idx, mut values) = (Vec::new(), Vec::new());
+        for i in 0..rows {
+            for j in 0..cols {
+                if (i * 7 + j * 3) % 5 < 2 {
+                    col_idx.push(j as u32);
+                    values.push(1.0 + ((i * 31 + j * 17) % 13) as f64 / 7.0);
+                }
+            }
+            row_ptr.push(col_idx.len());
+        }
+        CsrMatrix {
+            rows,
+            cols,
+            row_ptr,
+            col_idx,
+            values,
+        }
+    }
+
+    #[test]
+    fn transposed_product_and_slices_of_the_transpose_match_the_transpose() {
+        let a = sample(3000, 70);
+        let t = a.transpose();
+        let x: Vec<f64> = (0..a.rows).map(|i| (i % 11) as f64 - 5.0).collect();
+        let (mut y, mut z) = (vec![0.0; a.cols], vec![1.0; a.cols]);
+        t.mul_into(&x, &mut y);
+        a.mul_transpose_into(&x, &mut z);
+        for (u, v) in y.iter().zip(&z) {
+            assert!((u - v).abs() <= 1e-12 * u.abs().max(1.0));
+        }
+        let mut joined = CsrMatrix {
+            rows: 0,
+            cols: a.rows,
+            row_ptr: vec![0],
+            ..CsrMatrix::default()
+        };
+        for first in (0..a.cols).step_by(16) {
+            let s = a.transpose_rows(first, (first + 16).min(a.cols));
+            let offset = joined.col_idx.len();
+            joined.rows += s.rows;
+            joined
+                .row_ptr
+                .extend(s.row_ptr[1..].iter().map(|q| q + offset));
+            joined.col_idx.extend_from_slice(&s.col_idx);
+            joined.values.extend_from_slice(&s.values);
+        }
+        assert_eq!(joined, t);
+    }
+
+    #[test]
+    fn grouped_product_matches_the_dense_product() {
+        // More rows than one group of chunks, so the groups are appended.
+        let a = sample(ROWS_PER_TASK * CHUNKS_PER_GROUP + 777, 40);
+        let b = sample(40, 25);
+        let c = a.multiply(&b);
+        assert_eq!(c.rows, a.rows);
+        for i in (0..a.rows).step_by(97) {
+            let mut dense = vec![0.0; b.cols];
+            for p in a.row_ptr[i]..a.row_ptr[i + 1] {
+                let k = a.col_idx[p] as usize;
+                for q in b.row_ptr[k]..b.row_ptr[k + 1] {
+                    dense[b.col_idx[q] as usize] += a.values[p] * b.values[q];
+                }
+            }
+            let mut got = vec![0.0; b.cols];
+            for p in c.row_ptr[i]..c.row_ptr[i + 1] {
+                got[c.col_idx[p] as usize] = c.values[p];
+            }
+            assert_eq!(got, dense);
+        }
+    }
 }
