@@ -2,7 +2,10 @@
 //! C3D8 (or C3D8H) block of N^3 elements, bottom clamped, uniform pressure on top.
 //!
 //! Run: `cargo bench -p maxillo-fem --bench block_iterative -- 20 40 [--nu 0.3]
-//! [--element C3D8H] [--cg-only]`
+//! [--element C3D8H] [--cg-only]`; `-- --kernels 40` times the kernels of one CG
+//! iteration on the assembled N = 40 matrix instead (both triangles against the upper
+//! triangle's symmetric product, and the V-cycle with each), interleaved so that the
+//! load of other programs falls on both alike.
 //! Each (N, solver) pair runs in its own process so that each peak memory is its own.
 //! Prints the host's vector extensions, dofs, CG iterations and residual, time per phase,
 //! peak memory, the agreement of the two answers and the speed ratio. The whole-process
@@ -12,11 +15,15 @@
 use std::process::Command;
 use std::time::Instant;
 
+use maxillo_fem::assembly::{self, DofMap};
 use maxillo_fem::element::ElementType;
 use maxillo_fem::generate;
+use maxillo_fem::linalg::{Amg, AmgOptions, CsrMatrix, LinearOperator, SymmetricCsr};
 use maxillo_fem::material::Material;
 use maxillo_fem::model::{ElementSection, FacePressure, Model, Prescribed, Step};
-use maxillo_fem::solve::linear::{solve_static, Options, SolverChoice};
+use maxillo_fem::solve::linear::{
+    element_stiffness, prescribed_of, rigid_body_modes, solve_static, Options, SolverChoice,
+};
 
 fn peak_rss_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
@@ -106,6 +113,67 @@ fn one(n: usize, element: &str, nu: f64, solver: &str) {
     );
 }
 
+/// Median of the seconds of `f` over `reps` calls.
+fn median_seconds(times: &mut [f64]) -> f64 {
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+/// Times the products of one CG iteration on the assembled block.
+fn kernels(n: usize, element: &str, nu: f64) {
+    let model = block(n, element, nu);
+    let step = &model.steps[0];
+    let dofs = DofMap::new(&model.mesh, 3, &prescribed_of(&model, step));
+    let graph = assembly::node_graph(&model.mesh);
+    let pattern = assembly::pattern(&graph, &dofs);
+    let mut values = vec![0.0; pattern.nnz()];
+    let mut rhs = vec![0.0; dofs.num_equations()];
+    assembly::assemble(&model.mesh, &dofs, &pattern, &mut values, &mut rhs, |e| {
+        element_stiffness(&model, e).map(|k| (k, None))
+    })
+    .expect("the block assembles");
+    let full = CsrMatrix::from_symmetric(&pattern, &values);
+    let sym = SymmetricCsr::from_full(&full).expect("a block in node order has a narrow band");
+    let (blocks, null, modes) = rigid_body_modes(&model, &dofs);
+    let amg = Amg::new(&full, blocks, null, modes, &AmgOptions::default()).expect("AMG");
+    let m = full.rows;
+    let x: Vec<f64> = (0..m).map(|i| ((i * 7) % 13) as f64 - 6.0).collect();
+    let mut y = vec![0.0; m];
+    let (mut t_full, mut t_sym, mut c_full, mut c_sym) = (vec![], vec![], vec![], vec![]);
+    for _ in 0..15 {
+        let t = Instant::now();
+        full.mul_into(&x, &mut y);
+        t_full.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        LinearOperator::mul_into(&sym, &x, &mut y);
+        t_sym.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        amg.apply(&full, &x, &mut y);
+        c_full.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        amg.apply(&sym, &x, &mut y);
+        c_sym.push(t.elapsed().as_secs_f64());
+    }
+    println!("host: {}", maxillo_geometry::host::describe());
+    println!(
+        "N = {n}: {m} equations, {} entries ({:.0} MB both triangles, {:.0} MB upper)",
+        full.nnz(),
+        full.bytes() as f64 / 1e6,
+        sym.bytes() as f64 / 1e6
+    );
+    println!(
+        "  product: both triangles {:.1} ms, symmetric {:.1} ms (medians of 15)",
+        1e3 * median_seconds(&mut t_full),
+        1e3 * median_seconds(&mut t_sym)
+    );
+    println!(
+        "  V-cycle: both triangles {:.1} ms, symmetric {:.1} ms; levels {:?}",
+        1e3 * median_seconds(&mut c_full),
+        1e3 * median_seconds(&mut c_sym),
+        amg.sizes()
+    );
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let value = |flag: &str| {
@@ -115,6 +183,10 @@ fn main() {
     };
     let element = value("--element").unwrap_or_else(|| "C3D8".into());
     let nu: f64 = value("--nu").and_then(|v| v.parse().ok()).unwrap_or(0.3);
+    if let Some(i) = args.iter().position(|a| a == "--kernels") {
+        kernels(args[i + 1].parse().expect("N"), &element, nu);
+        return;
+    }
     if let Some(i) = args.iter().position(|a| a == "--one") {
         let n = args[i + 1].parse().expect("N");
         one(n, &element, nu, &args[i + 2]);

@@ -12,8 +12,10 @@
 
 use std::time::Instant;
 
+use rayon::prelude::*;
+
 use super::cholesky::{CholeskySolver, Ordering};
-use super::csr::CsrMatrix;
+use super::csr::{CsrMatrix, LinearOperator};
 use super::smoother::{largest_eigenvalue, Chebyshev};
 use super::SparseError;
 
@@ -199,23 +201,39 @@ impl Amg {
     ///
     /// # Panics
     /// If the lengths differ from the finest level's.
-    pub fn apply(&self, fine: &CsrMatrix, r: &[f64], z: &mut [f64]) {
+    pub fn apply(&self, fine: &impl LinearOperator, r: &[f64], z: &mut [f64]) {
         self.cycle(fine, 0, r, z);
     }
 
-    fn cycle(&self, fine: &CsrMatrix, l: usize, b: &[f64], x: &mut [f64]) {
+    fn cycle(&self, fine: &impl LinearOperator, l: usize, b: &[f64], x: &mut [f64]) {
         let Some(level) = self.levels.get(l) else {
             x.copy_from_slice(b);
             self.coarse.solve_in_place(x);
             return;
         };
+        match &level.a {
+            Some(a) => self.level_cycle(fine, level, a, l, b, x),
+            None => self.level_cycle(fine, level, fine, l, b, x),
+        }
+    }
+
+    /// Smoothing with `a` (the operator of level `l`), the coarse correction, smoothing.
+    fn level_cycle(
+        &self,
+        fine: &impl LinearOperator,
+        level: &Level,
+        a: &impl LinearOperator,
+        l: usize,
+        b: &[f64],
+        x: &mut [f64],
+    ) {
         let n = b.len();
         let (mut r, mut d) = (vec![0.0; n], vec![0.0; n]);
         x.iter_mut().for_each(|v| *v = 0.0);
-        let (a, g) = (level.a.as_ref().unwrap_or(fine), &level.inv_diag);
+        let g = &level.inv_diag;
         level.smoother.smooth(a, g, b, x, true, &mut r, &mut d);
         a.mul_into(x, &mut r);
-        r.iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
+        r.par_iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
         let mut rc = vec![0.0; level.p.cols];
         level.p.mul_transpose_into(&r, &mut rc);
         let mut xc = vec![0.0; rc.len()];

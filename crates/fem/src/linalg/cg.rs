@@ -1,6 +1,6 @@
 //! Preconditioned conjugate gradients for symmetric positive definite systems.
 
-use super::csr::{axpby, dot, norm, CsrMatrix};
+use super::csr::{axpby, dot, norm, LinearOperator};
 
 /// When to stop.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -40,7 +40,7 @@ pub struct CgOutcome {
 /// # Panics
 /// If the lengths differ from the matrix.
 pub fn solve(
-    a: &CsrMatrix,
+    a: &impl LinearOperator,
     b: &[f64],
     x: &mut [f64],
     mut precondition: impl FnMut(&[f64], &mut [f64]),

@@ -17,6 +17,30 @@ const TRANSPOSE_CHUNKS: usize = 8;
 /// Row chunks of [`CsrMatrix::multiply`] computed together.
 const CHUNKS_PER_GROUP: usize = 32;
 
+/// What conjugate gradients and the smoothers need of a square matrix.
+pub trait LinearOperator: Sync {
+    /// Rows (= columns).
+    fn size(&self) -> usize;
+    /// y = A x.
+    fn mul_into(&self, x: &[f64], y: &mut [f64]);
+    /// y += alpha A x.
+    fn mul_add(&self, alpha: f64, x: &[f64], y: &mut [f64]);
+}
+
+impl LinearOperator for CsrMatrix {
+    fn size(&self) -> usize {
+        self.rows
+    }
+
+    fn mul_into(&self, x: &[f64], y: &mut [f64]) {
+        CsrMatrix::mul_into(self, x, y);
+    }
+
+    fn mul_add(&self, alpha: f64, x: &[f64], y: &mut [f64]) {
+        CsrMatrix::mul_add(self, alpha, x, y);
+    }
+}
+
 /// A general sparse matrix by rows; column indices sorted within each row.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct CsrMatrix {

@@ -10,12 +10,14 @@ pub mod csr;
 pub mod ordering;
 pub mod pattern;
 pub mod smoother;
+pub mod symmetric;
 
 pub use amg::{Amg, AmgOptions};
 pub use cg::{CgOptions, CgOutcome};
 pub use cholesky::{CholeskySolver, Ordering, Precision, SolveInfo};
-pub use csr::CsrMatrix;
+pub use csr::{CsrMatrix, LinearOperator};
 pub use pattern::SymmetricPattern;
+pub use symmetric::SymmetricCsr;
 
 /// A failure of the sparse factorization.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -4,7 +4,7 @@
 use nalgebra::{DMatrix, SymmetricEigen};
 use rayon::prelude::*;
 
-use super::csr::{dot, CsrMatrix};
+use super::csr::{dot, CsrMatrix, LinearOperator};
 
 /// Lanczos steps of the eigenvalue estimate.
 const LANCZOS_STEPS: usize = 10;
@@ -94,7 +94,7 @@ impl Chebyshev {
     /// `r` and `d` are work vectors of the length of `x`.
     pub fn smooth(
         &self,
-        a: &CsrMatrix,
+        a: &impl LinearOperator,
         inv_diag: &[f64],
         b: &[f64],
         x: &mut [f64],

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use super::{element_stiffness, singular_error, Stats, Timings};
 use crate::assembly::{self, DofMap};
-use crate::linalg::{cg, Amg, AmgOptions, CgOptions, CgOutcome, CsrMatrix};
+use crate::linalg::{cg, Amg, AmgOptions, CgOptions, CgOutcome, CsrMatrix, SymmetricCsr};
 use crate::model::Model;
 use crate::solve::SolveError;
 
@@ -111,7 +111,17 @@ pub(super) fn solve(
 
     let t = Instant::now();
     let mut x = vec![0.0; n];
-    let outcome = cg::solve(&a, &rhs, &mut x, |r, z| amg.apply(&a, r, z), cg_options);
+    // The iterations stream the matrix: its upper triangle alone, multiplied symmetrically,
+    // is half the memory and half the traffic (kept in full for a matrix of large
+    // bandwidth, where the symmetric product would not pay).
+    let outcome = match SymmetricCsr::from_full(&a) {
+        Some(sym) => {
+            drop(a);
+            crate::memory::release_free_memory();
+            cg::solve(&sym, &rhs, &mut x, |r, z| amg.apply(&sym, r, z), cg_options)
+        }
+        None => cg::solve(&a, &rhs, &mut x, |r, z| amg.apply(&a, r, z), cg_options),
+    };
     let t_solve = t.elapsed().as_secs_f64();
     Ok(Iterative {
         x,
