@@ -46,8 +46,9 @@ pub struct Args {
     #[arg(long)]
     pub out: PathBuf,
     /// Linear solver of linear static steps: auto (conjugate gradients with algebraic
-    /// multigrid for 3D models of first-order elements from 50,000 equations, falling back
-    /// to the direct solver if they stall; direct below), direct, cg.
+    /// multigrid for 3D models of first-order, non-hybrid elements from 20,000 equations
+    /// whose materials have an effective Poisson's ratio of at most 0.45, falling back to
+    /// the direct solver if they stall; direct otherwise), direct, cg.
     #[arg(long, default_value = "auto")]
     pub solver: String,
     /// Fill-reducing ordering: auto (nested dissection for 3D models of more than 3,000

@@ -10,7 +10,7 @@ use maxillo_fem::mesh::Mesh;
 use maxillo_fem::model::{Controls, Incrementation, Procedure};
 use maxillo_fem::model::{ElementSection, FacePressure, Model, Prescribed, Step};
 use maxillo_fem::solve::linear::{solve_static, Options, SolverChoice, StaticSolution};
-use maxillo_fem::solve::newton::{self, NonlinearSolution, StepStart, System};
+use maxillo_fem::solve::newton::{self, NonlinearSolution, SolveLog, StepStart, System};
 use maxillo_fem::solve::SolveError;
 
 /// A block of `kind` on [0,1]^3, `n` cells a side, through `map`; the nodes that started
@@ -199,6 +199,8 @@ fn auto_falls_back_to_direct_when_cg_stalls() {
     let model = block("C3D8", 10, steel(0.4999), |p| p);
     let options = Options {
         iterative_equations: 0,
+        // Past the automatic Poisson limit: tried only because the limit is lifted.
+        iterative_poisson: 0.5,
         ..Options::default()
     };
     let auto = solve_static(&model, &model.steps[0], &options).unwrap();
@@ -214,6 +216,17 @@ fn auto_falls_back_to_direct_when_cg_stalls() {
 }
 
 fn nonlinear(model: &Model, solver: SolverChoice) -> NonlinearSolution {
+    nonlinear_logged(model, solver, true, 40.0).0
+}
+
+/// The finite-strain solve, with or without warm starts, under `pressure`; with the log of
+/// the iterative solves.
+fn nonlinear_logged(
+    model: &Model,
+    solver: SolverChoice,
+    warm: bool,
+    pressure: f64,
+) -> (NonlinearSolution, Vec<SolveLog>) {
     let mut step = model.steps[0].clone();
     step.nlgeom = true;
     step.procedure = Procedure::Static(Incrementation {
@@ -228,7 +241,7 @@ fn nonlinear(model: &Model, solver: SolverChoice) -> NonlinearSolution {
         ..Controls::default()
     };
     for p in &mut step.pressures {
-        p.magnitude = 40.0;
+        p.magnitude = pressure;
     }
     let Procedure::Static(inc) = step.procedure else {
         unreachable!("a static step")
@@ -238,8 +251,16 @@ fn nonlinear(model: &Model, solver: SolverChoice) -> NonlinearSolution {
         ..Options::default()
     };
     let mut sys = System::new(model, &step, true, &options).unwrap();
-    newton::solve_static_nonlinear(&mut sys, &step, &inc, &StepStart::default(), &mut |_, _| {})
-        .unwrap()
+    sys.set_warm_start(warm);
+    let s = newton::solve_static_nonlinear(
+        &mut sys,
+        &step,
+        &inc,
+        &StepStart::default(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    (s, sys.iterative_log().to_vec())
 }
 
 /// Finite strain (4% under the load): every Newton iteration solved by conjugate
@@ -259,4 +280,134 @@ fn newton_reuses_the_hierarchy_across_iterations() {
     assert!(record.rebuilds < record.solves, "{record:?}");
     let d = disagreement(&direct.u, &cg.u);
     assert!(d < 1e-7, "{d:e}");
+}
+
+/// Warm starts: each Newton correction starts from the previous one, scaled to minimise the
+/// energy norm of the error. They give the same answer, never more iterations in all, and
+/// the log records the tangent's change since the hierarchy was built with each solve.
+#[test]
+fn warm_starts_save_iterations_and_the_log_measures_the_tangent_change() {
+    let model = block("C3D8", 10, steel(0.3), |p| p);
+    let (cold, cold_log) = nonlinear_logged(&model, SolverChoice::Cg, false, 40.0);
+    let (warm, warm_log) = nonlinear_logged(&model, SolverChoice::Cg, true, 40.0);
+    let total = |log: &[SolveLog]| log.iter().map(|l| l.iterations).sum::<usize>();
+    for l in &warm_log {
+        eprintln!(
+            "change {:.2e} iterations {} fresh {} start residual {:.2e}",
+            l.change, l.iterations, l.fresh, l.start_residual
+        );
+    }
+    let record = warm.iterative.unwrap();
+    eprintln!(
+        "CG iterations: cold {} warm {} ({} solves); {record:?}",
+        total(&cold_log),
+        total(&warm_log),
+        warm_log.len()
+    );
+    assert!(total(&warm_log) <= total(&cold_log));
+    assert!(warm_log.iter().all(|l| l.start_residual <= 1.0));
+    assert!(warm_log.iter().any(|l| !l.fresh && l.change > 0.0));
+    assert!(disagreement(&cold.u, &warm.u) < 1e-8);
+}
+
+/// The measurement behind the rebuild rule (run with `--ignored --nocapture`): larger
+/// loads change the tangent more between rebuilds; the log prints each solve's change
+/// since the build against its iterations.
+#[test]
+#[ignore = "a measurement: prints the tangent change against the iterations"]
+fn measure_iterations_against_the_tangent_change() {
+    let model = block("C3D8", 10, steel(0.3), |p| p);
+    for pressure in [40.0, 150.0] {
+        let (_, log) = nonlinear_logged(&model, SolverChoice::Cg, true, pressure);
+        let mut first = 0;
+        for l in &log {
+            if l.fresh {
+                first = l.iterations;
+            }
+            eprintln!(
+                "pressure {pressure}: change {:.3e} iterations {} ({:.2} of the fresh count){}",
+                l.change,
+                l.iterations,
+                l.iterations as f64 / first.max(1) as f64,
+                if l.fresh { " built" } else { "" }
+            );
+        }
+    }
+}
+
+/// The automatic choice: conjugate gradients for a compressible block, the direct solver
+/// for a nearly incompressible one (nu = 0.49, where CG needs nearly 4 times the
+/// iterations) and for engineering constants of the same compressibility.
+#[test]
+fn auto_takes_cg_only_for_compressible_materials() {
+    use maxillo_fem::solve::linear::{effective_poisson, ITERATIVE_POISSON};
+    let options = Options {
+        iterative_equations: 0,
+        ..Options::default()
+    };
+    for (nu, expected) in [(0.3, "cg"), (0.45, "cg"), (0.49, "direct")] {
+        let model = block("C3D8", 6, steel(nu), |p| p);
+        let law = model.materials[0].elastic.unwrap();
+        assert!((effective_poisson(&law.stiffness()) - nu).abs() < 1e-12);
+        let s = solve_static(&model, &model.steps[0], &options).unwrap();
+        assert_eq!(s.stats.solver, expected, "nu = {nu}");
+    }
+    let (e, nu) = (0.0062, 0.49);
+    let muscle = maxillo_fem::material::LinearElastic::EngineeringConstants {
+        e: [e; 3],
+        nu12: nu,
+        nu13: nu,
+        nu23: nu,
+        g12: e / (2.0 * (1.0 + nu)),
+        g13: e / (2.0 * (1.0 + nu)),
+        g23: e / (2.0 * (1.0 + nu)),
+    };
+    assert!(effective_poisson(&muscle.stiffness()) > ITERATIVE_POISSON);
+}
+
+/// Load cases: a linear static step starts conjugate gradients from the previous step's
+/// displacements (scaled to minimise the energy norm of the error) and reaches the same
+/// answer as a cold start: in no iterations for a scaled load (the start is then the
+/// answer), and in no more for a load on half the top (a start half as far from the
+/// answer saves less than one iteration of a multigrid cycle's reduction).
+#[test]
+fn linear_steps_start_from_the_previous_step() {
+    use maxillo_fem::element::mass::MassKind;
+    use maxillo_fem::solve::analysis::{Analysis, StepResult};
+    let mut model = block("C3D8", 12, steel(0.3), |p| p);
+    let first = model.steps[0].clone();
+    let mut scaled = first.clone();
+    scaled.pressures.iter_mut().for_each(|p| p.magnitude = 1.5);
+    let mut half = first.clone();
+    let centre_x = |e: usize| {
+        let nodes = &model.mesh.elements[e].nodes;
+        nodes.iter().map(|&a| model.mesh.coords[a][0]).sum::<f64>() / nodes.len() as f64
+    };
+    half.pressures.retain(|p| centre_x(p.element) < 0.5);
+    model.steps = vec![first, scaled, half];
+    let options = Options {
+        solver: SolverChoice::Cg,
+        ..Options::default()
+    };
+    let mut analysis = Analysis::new(&model);
+    for index in 0..3 {
+        let StepResult::Linear(warm) = analysis
+            .solve_step(index, &options, MassKind::Consistent, &mut |_| {})
+            .unwrap()
+        else {
+            panic!("a linear step")
+        };
+        let cold = solve_static(&model, &model.steps[index], &options).unwrap();
+        eprintln!(
+            "step {index}: {} iterations from the previous step, {} from zero",
+            warm.stats.iterations, cold.stats.iterations
+        );
+        assert!(warm.stats.residual <= 1e-10);
+        assert!(disagreement(&cold.u, &warm.u) < 1e-8);
+        match index {
+            0 => assert_eq!(warm.stats.iterations, cold.stats.iterations),
+            1 => assert!(warm.stats.iterations * 4 < cold.stats.iterations),
+            _ => assert!(warm.stats.iterations <= cold.stats.iterations),
+        }
+    }
 }

@@ -211,7 +211,8 @@ impl<'m> Analysis<'m> {
         self.current.clear();
         match &step.procedure {
             Procedure::Static(_) if !step.nlgeom => {
-                let s = linear::solve_static(self.model, step, options)?;
+                let previous = self.start.u.as_deref();
+                let s = linear::solve_static_from(self.model, step, options, previous)?;
                 self.start = StepStart {
                     u: Some(s.u.clone()),
                     f_ext: None,

@@ -58,8 +58,19 @@ pub enum SolverChoice {
     Cg,
 }
 
-/// Size from which [`SolverChoice::Auto`] solves 3D models by conjugate gradients.
-pub const ITERATIVE_EQUATIONS: usize = 50_000;
+/// Size from which [`SolverChoice::Auto`] solves 3D models by conjugate gradients. Measured
+/// on the C3D8 block at nu = 0.3 (`block_iterative` bench, this 2-core AVX-512 machine):
+/// CG takes 0.96x the direct solve's time at 13,872 equations, 0.97x at 26,460, 0.67x at
+/// 45,000 and 0.56x at 70,644, in about half the memory at every size; the crossover is
+/// between 14k and 26k equations.
+pub const ITERATIVE_EQUATIONS: usize = 20_000;
+
+/// The largest [`effective_poisson`] of a material [`SolverChoice::Auto`] sends to
+/// conjugate gradients. The C3D8 block at N = 20 needs 18, 30, 67, 203 and 618 iterations
+/// at nu = 0.3, 0.45, 0.49, 0.499, 0.4999; at 0.45 CG still matches the direct solve at
+/// 26k equations, while the face atlas at refinement 4 (C3D8/C3D6, nu = 0.49, 139,290
+/// equations) takes 243 iterations and 35.8 s against 12.8 s direct.
+pub const ITERATIVE_POISSON: f64 = 0.45;
 
 /// Relative residual ||b - K u|| / ||b|| conjugate gradients reach.
 pub const ITERATIVE_TOLERANCE: f64 = 1e-10;
@@ -75,6 +86,9 @@ pub struct Options {
     /// Equations from which [`SolverChoice::Auto`] tries conjugate gradients (3D models of
     /// first-order elements).
     pub iterative_equations: usize,
+    /// The largest [`effective_poisson`] of a material for which [`SolverChoice::Auto`]
+    /// tries conjugate gradients.
+    pub iterative_poisson: f64,
     pub ordering: OrderingChoice,
     pub precision: PrecisionChoice,
     /// Threads for the factorization and assembly (the rayon pool is used for assembly).
@@ -92,6 +106,7 @@ impl Default for Options {
         Options {
             solver: SolverChoice::Auto,
             iterative_equations: ITERATIVE_EQUATIONS,
+            iterative_poisson: ITERATIVE_POISSON,
             ordering: OrderingChoice::Auto,
             precision: PrecisionChoice::Auto,
             threads: rayon::current_num_threads(),
@@ -408,6 +423,21 @@ pub fn solve_static(
     step: &Step,
     options: &Options,
 ) -> Result<StaticSolution, SolveError> {
+    solve_static_from(model, step, options, None)
+}
+
+/// [`solve_static`], conjugate gradients starting from `start` (the displacements of all
+/// dofs: the previous step's, for a sequence of load cases), scaled to minimise the energy
+/// norm of the error; the direct solver ignores it.
+///
+/// # Errors
+/// As [`solve_static`].
+pub fn solve_static_from(
+    model: &Model,
+    step: &Step,
+    options: &Options,
+    start: Option<&[f64]>,
+) -> Result<StaticSolution, SolveError> {
     let dpn = model.dofs_per_node();
     check_elements(model)?;
     let prescribed = prescribed_of(model, step);
@@ -430,7 +460,7 @@ pub fn solve_static(
             max_iterations: if auto { AUTO_MAX_ITERATIONS } else { 10_000 },
             ..CgOptions::default()
         };
-        let it = iterative::solve(model, &dofs, &f_ext, &cg_options)?;
+        let it = iterative::solve(model, &dofs, &f_ext, &cg_options, start)?;
         if it.outcome.converged {
             solved = Some((it.x, it.stats));
         } else if auto {
@@ -470,7 +500,9 @@ pub fn solve_static(
 
 /// True when the options send a model with `equations` free dofs to conjugate gradients:
 /// always for [`SolverChoice::Cg`]; for [`SolverChoice::Auto`], 3D models of first-order,
-/// non-hybrid elements with at least [`Options::iterative_equations`] equations.
+/// non-hybrid elements with at least [`Options::iterative_equations`] equations whose
+/// small-strain materials are all compressible enough ([`effective_poisson`] at most
+/// [`Options::iterative_poisson`]).
 pub fn uses_iterative(model: &Model, equations: usize, options: &Options) -> bool {
     match options.solver {
         SolverChoice::Direct => false,
@@ -483,8 +515,28 @@ pub fn uses_iterative(model: &Model, equations: usize, options: &Options) -> boo
                     .elements
                     .iter()
                     .all(|e| !e.kind.shape.is_quadratic() && e.kind.technique != Technique::Hybrid)
+                && model
+                    .materials
+                    .iter()
+                    .filter_map(|m| m.elastic.as_ref())
+                    .all(|law| effective_poisson(&law.stiffness()) <= options.iterative_poisson)
         }
     }
+}
+
+/// The Poisson's ratio of the isotropic material with the same bulk modulus and mean
+/// shear modulus as the stiffness `d` (Voigt notation, engineering shear strains):
+/// K = sum of the normal block / 9, G = mean of the shear diagonal,
+/// nu = (3K - 2G) / (6K + 2G). Exact for isotropic laws; for anisotropic ones the measure
+/// of near-incompressibility the multigrid's convergence follows.
+pub fn effective_poisson(d: &Matrix6<f64>) -> f64 {
+    let bulk: f64 = (0..3)
+        .flat_map(|i| (0..3).map(move |j| (i, j)))
+        .map(|(i, j)| d[(i, j)])
+        .sum::<f64>()
+        / 9.0;
+    let shear = (d[(3, 3)] + d[(4, 4)] + d[(5, 5)]) / 3.0;
+    (3.0 * bulk - 2.0 * shear) / (6.0 * bulk + 2.0 * shear)
 }
 
 /// Reaction forces K u - f at the prescribed dofs, from the elements that touch them.

@@ -43,7 +43,7 @@ use crate::model::{Controls, Incrementation, Model, Step};
 
 mod iterative;
 mod static_step;
-pub use iterative::{IterativeRecord, REBUILD_RATIO};
+pub use iterative::{IterativeRecord, SolveLog, REBUILD_RATIO};
 pub(crate) use static_step::increment_error;
 pub use static_step::{solve_static_nonlinear, StepStart};
 

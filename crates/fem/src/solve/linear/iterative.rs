@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use super::{element_stiffness, singular_error, Stats, Timings};
 use crate::assembly::{self, DofMap};
+use crate::linalg::csr::dot;
 use crate::linalg::{cg, Amg, AmgOptions, CgOptions, CgOutcome, CsrMatrix, SymmetricCsr};
 use crate::model::Model;
 use crate::solve::SolveError;
@@ -73,8 +74,25 @@ pub fn rigid_body_modes(model: &Model, dofs: &DofMap) -> (Vec<usize>, Vec<f64>, 
     (blocks, null, modes)
 }
 
+/// The free dofs of `u` times s = x . b / x . A x (the multiple of them closest to the
+/// solution in the energy norm; zero when they are zero).
+fn scaled_start(a: &CsrMatrix, b: &[f64], dofs: &DofMap, u: &[f64]) -> Vec<f64> {
+    let n = b.len();
+    if u.len() != dofs.dofs.len() {
+        return vec![0.0; n];
+    }
+    let mut x: Vec<f64> = dofs.equations.iter().map(|&g| u[g]).collect();
+    let mut ax = vec![0.0; n];
+    a.mul_into(&x, &mut ax);
+    let xax = dot(&x, &ax);
+    let s = if xax > 0.0 { dot(&x, b) / xax } else { 0.0 };
+    x.iter_mut().for_each(|v| *v *= s);
+    x
+}
+
 /// Assembles the free-free stiffness, builds the hierarchy and runs conjugate gradients
-/// from a zero start.
+/// from `start` (the displacements of all dofs, e.g. the previous step's), scaled to
+/// minimise the energy norm of the error, or from zero.
 ///
 /// # Errors
 /// [`SolveError`] from the element stiffnesses, or a singular coarsest level.
@@ -83,6 +101,7 @@ pub(super) fn solve(
     dofs: &DofMap,
     f_ext: &[f64],
     cg_options: &CgOptions,
+    start: Option<&[f64]>,
 ) -> Result<Iterative, SolveError> {
     let t = Instant::now();
     let graph = assembly::node_graph(&model.mesh);
@@ -110,7 +129,7 @@ pub(super) fn solve(
     let t_setup = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let mut x = vec![0.0; n];
+    let mut x = start.map_or_else(|| vec![0.0; n], |u| scaled_start(&a, &rhs, dofs, u));
     // The iterations stream the matrix: its upper triangle alone, multiplied symmetrically,
     // is half the memory and half the traffic (kept in full for a matrix of large
     // bandwidth, where the symmetric product would not pay).

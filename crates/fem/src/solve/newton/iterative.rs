@@ -4,10 +4,16 @@
 //! [`REBUILD_RATIO`] times the iterations of the first solve after the last rebuild, or
 //! when a solve with the old hierarchy fails. A matrix conjugate gradients cannot solve (an
 //! indefinite tangent, or a stalled iteration) goes to the direct solver.
+//!
+//! Each solve starts from the previous solution scaled to minimise the energy norm of the
+//! error (x0 = s x_prev, s = x_prev . b / x_prev . A x_prev: never worse than a zero
+//! start, one product). The relative change of the tangent since the hierarchy was built,
+//! ||K - K_built||_F / ||K_built||_F, is recorded with each solve.
 
 use std::time::Instant;
 
 use super::{Failure, System};
+use crate::linalg::csr::dot;
 use crate::linalg::{cg, Amg, AmgOptions, CgOptions, CsrMatrix, SymmetricPattern};
 use crate::solve::linear::ITERATIVE_TOLERANCE;
 
@@ -31,6 +37,26 @@ pub struct IterativeRecord {
     pub direct: usize,
     /// Wall time of the hierarchy setups, seconds.
     pub setup: f64,
+    /// Iterations the warm starts saved, estimated per solve from the starting residual:
+    /// log(r0 / |b|) / log(the solve's average reduction per iteration).
+    pub warm_saved: f64,
+    /// The largest relative change of the tangent (Frobenius norm) since the hierarchy
+    /// was built under which a kept hierarchy still solved within [`REBUILD_RATIO`] of
+    /// its first count; and the smallest that made it rebuild (infinite: none).
+    pub largest_change_kept: f64,
+    pub smallest_change_rebuilt: f64,
+}
+
+/// One solve, for the measurements of the rebuild rule.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SolveLog {
+    /// ||K - K_built||_F / ||K_built||_F.
+    pub change: f64,
+    pub iterations: usize,
+    /// The hierarchy was built for this solve.
+    pub fresh: bool,
+    /// ||b - A x0|| / ||b|| of the warm start.
+    pub start_residual: f64,
 }
 
 /// The state kept between solves.
@@ -42,7 +68,16 @@ pub(crate) struct NewtonCg {
     amg: Option<Amg>,
     /// Iterations of the first solve after the last rebuild (0: none yet).
     fresh: usize,
+    /// The matrix's values when the hierarchy was built (single precision: enough for the
+    /// change measure) and their Frobenius norm.
+    built: Vec<f32>,
+    built_norm: f64,
+    /// The last solution, the next solve's start.
+    previous: Vec<f64>,
+    /// Start each solve from the previous solution (true by default).
+    pub warm_start: bool,
     pub record: IterativeRecord,
+    pub log: Vec<SolveLog>,
 }
 
 impl NewtonCg {
@@ -54,7 +89,15 @@ impl NewtonCg {
             matrix: CsrMatrix::default(),
             amg: None,
             fresh: 0,
-            record: IterativeRecord::default(),
+            built: Vec::new(),
+            built_norm: 0.0,
+            previous: Vec::new(),
+            warm_start: true,
+            record: IterativeRecord {
+                smallest_change_rebuilt: f64::INFINITY,
+                ..IterativeRecord::default()
+            },
+            log: Vec::new(),
         }
     }
 
@@ -79,6 +122,8 @@ impl NewtonCg {
         )
         .ok();
         self.fresh = 0;
+        self.built = self.matrix.values.iter().map(|&v| v as f32).collect();
+        self.built_norm = frobenius(self.matrix.values.iter().copied());
         self.record.rebuilds += 1;
         self.record.setup += t.elapsed().as_secs_f64();
         self.amg.is_some()
@@ -104,18 +149,46 @@ impl NewtonCg {
                 self.record.direct += 1;
                 return false;
             };
-            let mut x = vec![0.0; rhs.len()];
             let a = &self.matrix;
+            let change = if fresh_hierarchy || self.built.len() != a.values.len() {
+                0.0
+            } else {
+                frobenius(
+                    a.values
+                        .iter()
+                        .zip(&self.built)
+                        .map(|(&v, &w)| v - f64::from(w)),
+                ) / self.built_norm.max(f64::MIN_POSITIVE)
+            };
+            let (mut x, start_residual) = self.start(rhs);
             let outcome = cg::solve(a, rhs, &mut x, |r, z| amg.apply(a, r, z), &options);
             self.record.iterations += outcome.iterations;
             if outcome.converged {
                 self.record.solves += 1;
+                if start_residual < 1.0 && outcome.iterations > 0 {
+                    let per = (outcome.residual.max(1e-300) / start_residual).ln()
+                        / outcome.iterations as f64;
+                    if per < 0.0 {
+                        self.record.warm_saved += start_residual.ln() / per;
+                    }
+                }
+                self.log.push(SolveLog {
+                    change,
+                    iterations: outcome.iterations,
+                    fresh: fresh_hierarchy || self.fresh == 0,
+                    start_residual,
+                });
                 if fresh_hierarchy || self.fresh == 0 {
                     self.fresh = outcome.iterations.max(1);
                 } else if outcome.iterations as f64 > REBUILD_RATIO * self.fresh as f64 {
                     // Good enough for this solve; the next one gets a new hierarchy.
+                    self.record.smallest_change_rebuilt =
+                        self.record.smallest_change_rebuilt.min(change);
                     self.amg = None;
+                } else {
+                    self.record.largest_change_kept = self.record.largest_change_kept.max(change);
                 }
+                self.previous.clone_from(&x);
                 rhs.copy_from_slice(&x);
                 return true;
             }
@@ -126,6 +199,42 @@ impl NewtonCg {
             fresh_hierarchy = true;
         }
     }
+
+    /// The start of a solve and its relative residual: the previous solution scaled to
+    /// minimise the energy norm of the error, or zero (residual 1) without one or when
+    /// the scaled start is no better.
+    fn start(&self, rhs: &[f64]) -> (Vec<f64>, f64) {
+        let n = rhs.len();
+        if !self.warm_start || self.previous.len() != n {
+            return (vec![0.0; n], 1.0);
+        }
+        let mut ap = vec![0.0; n];
+        self.matrix.mul_into(&self.previous, &mut ap);
+        let pap = dot(&self.previous, &ap);
+        let bnorm = dot(rhs, rhs).sqrt();
+        if pap.is_nan() || pap <= 0.0 || bnorm == 0.0 {
+            return (vec![0.0; n], 1.0);
+        }
+        let s = dot(&self.previous, rhs) / pap;
+        let x: Vec<f64> = self.previous.iter().map(|v| s * v).collect();
+        let r2: f64 = rhs
+            .iter()
+            .zip(&ap)
+            .map(|(b, q)| (b - s * q) * (b - s * q))
+            .sum();
+        let rel = r2.sqrt() / bnorm;
+        if rel < 1.0 {
+            (x, rel)
+        } else {
+            (vec![0.0; n], 1.0)
+        }
+    }
+}
+
+/// The Frobenius norm of the entries (both triangles: the measure of a change of the
+/// matrix).
+fn frobenius(values: impl Iterator<Item = f64>) -> f64 {
+    values.map(|v| v * v).sum::<f64>().sqrt()
 }
 
 impl System<'_> {
@@ -181,5 +290,18 @@ impl System<'_> {
     /// What the iterative solves did so far (`None` for a system that factors).
     pub fn iterative_record(&self) -> Option<IterativeRecord> {
         self.cg.as_ref().map(|c| c.record)
+    }
+
+    /// Each iterative solve so far: the tangent's change since the hierarchy was built,
+    /// the iterations, and the warm start's residual (empty for a system that factors).
+    pub fn iterative_log(&self) -> &[SolveLog] {
+        self.cg.as_ref().map_or(&[], |c| &c.log)
+    }
+
+    /// Starts each iterative solve from the previous solution (the default) or from zero.
+    pub fn set_warm_start(&mut self, warm: bool) {
+        if let Some(cg) = &mut self.cg {
+            cg.warm_start = warm;
+        }
     }
 }
