@@ -12,8 +12,10 @@
 
 use std::time::Instant;
 
+use rayon::prelude::*;
+
 use super::cholesky::{CholeskySolver, Ordering};
-use super::csr::CsrMatrix;
+use super::csr::{CsrMatrix, LinearOperator};
 use super::smoother::{largest_eigenvalue, Chebyshev};
 use super::SparseError;
 
@@ -64,8 +66,8 @@ struct Level {
     size: LevelSize,
     inv_diag: Vec<f64>,
     smoother: Chebyshev,
+    /// The prolongator; the restriction is its transpose, applied without being stored.
     p: CsrMatrix,
-    r: CsrMatrix,
 }
 
 /// A smoothed-aggregation hierarchy, applied as one V-cycle per preconditioner call.
@@ -130,12 +132,13 @@ impl Amg {
             }
             let (t_prol, b_coarse, blocks_coarse) = tentative(&blocks, &agg, n_agg, &b, k);
             let p = if levels.len() < options.smoothed_levels {
-                smooth_prolongator(a, &inv_diag, largest, &t_prol)
+                let p = smooth_prolongator(a, &inv_diag, largest, &t_prol);
+                drop(t_prol);
+                p
             } else {
                 t_prol
             };
-            let r = p.transpose();
-            let coarse = r.multiply(&a.multiply(&p));
+            let coarse = galerkin(a, &p);
             let smoother = Chebyshev::new(options.smoothing_degree, largest);
             let size = LevelSize {
                 equations: a.rows,
@@ -147,7 +150,6 @@ impl Amg {
                 inv_diag,
                 smoother,
                 p,
-                r,
             });
             owned = Some(coarse);
             blocks = blocks_coarse;
@@ -188,12 +190,7 @@ impl Amg {
     pub fn bytes(&self) -> usize {
         self.levels
             .iter()
-            .map(|l| {
-                l.a.as_ref().map_or(0, CsrMatrix::bytes)
-                    + l.p.bytes()
-                    + l.r.bytes()
-                    + l.inv_diag.len() * 8
-            })
+            .map(|l| l.a.as_ref().map_or(0, CsrMatrix::bytes) + l.p.bytes() + l.inv_diag.len() * 8)
             .sum::<usize>()
             + self.coarse.factor_nnz() * 8
     }
@@ -204,29 +201,74 @@ impl Amg {
     ///
     /// # Panics
     /// If the lengths differ from the finest level's.
-    pub fn apply(&self, fine: &CsrMatrix, r: &[f64], z: &mut [f64]) {
+    pub fn apply(&self, fine: &impl LinearOperator, r: &[f64], z: &mut [f64]) {
         self.cycle(fine, 0, r, z);
     }
 
-    fn cycle(&self, fine: &CsrMatrix, l: usize, b: &[f64], x: &mut [f64]) {
+    fn cycle(&self, fine: &impl LinearOperator, l: usize, b: &[f64], x: &mut [f64]) {
         let Some(level) = self.levels.get(l) else {
             x.copy_from_slice(b);
             self.coarse.solve_in_place(x);
             return;
         };
+        match &level.a {
+            Some(a) => self.level_cycle(fine, level, a, l, b, x),
+            None => self.level_cycle(fine, level, fine, l, b, x),
+        }
+    }
+
+    /// Smoothing with `a` (the operator of level `l`), the coarse correction, smoothing.
+    fn level_cycle(
+        &self,
+        fine: &impl LinearOperator,
+        level: &Level,
+        a: &impl LinearOperator,
+        l: usize,
+        b: &[f64],
+        x: &mut [f64],
+    ) {
         let n = b.len();
         let (mut r, mut d) = (vec![0.0; n], vec![0.0; n]);
         x.iter_mut().for_each(|v| *v = 0.0);
-        let (a, g) = (level.a.as_ref().unwrap_or(fine), &level.inv_diag);
+        let g = &level.inv_diag;
         level.smoother.smooth(a, g, b, x, true, &mut r, &mut d);
         a.mul_into(x, &mut r);
-        r.iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
-        let mut rc = vec![0.0; level.r.rows];
-        level.r.mul_into(&r, &mut rc);
+        r.par_iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
+        let mut rc = vec![0.0; level.p.cols];
+        level.p.mul_transpose_into(&r, &mut rc);
         let mut xc = vec![0.0; rc.len()];
         self.cycle(fine, l + 1, &rc, &mut xc);
         level.p.mul_add(1.0, &xc, x);
         level.smoother.smooth(a, g, b, x, false, &mut r, &mut d);
+    }
+}
+
+/// Coarse rows of one slice of the Galerkin product.
+const GALERKIN_SLICES: usize = 16;
+
+/// The Galerkin coarse operator P^T A P: A P first, then P^T A P in [`GALERKIN_SLICES`]
+/// slices of coarse rows, each from its slice of P^T alone, so neither all of P^T nor a
+/// second copy of the product is ever held.
+fn galerkin(a: &CsrMatrix, p: &CsrMatrix) -> CsrMatrix {
+    let ap = a.multiply(p);
+    let nc = p.cols;
+    let per = nc.div_ceil(GALERKIN_SLICES).max(1);
+    let mut row_ptr = Vec::with_capacity(nc + 1);
+    row_ptr.push(0);
+    let (mut col_idx, mut values) = (Vec::new(), Vec::new());
+    for first in (0..nc).step_by(per) {
+        let slice = p.transpose_rows(first, (first + per).min(nc)).multiply(&ap);
+        let offset = col_idx.len();
+        row_ptr.extend(slice.row_ptr[1..].iter().map(|q| q + offset));
+        col_idx.extend_from_slice(&slice.col_idx);
+        values.extend_from_slice(&slice.values);
+    }
+    CsrMatrix {
+        rows: nc,
+        cols: nc,
+        row_ptr,
+        col_idx,
+        values,
     }
 }
 
