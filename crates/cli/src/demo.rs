@@ -174,9 +174,9 @@ pub fn run(args: &Args) -> Result<()> {
             },
             "slab": {
                 "dir": "slab",
-                "dofs": slab["dofs"],
-                "max_displacement_mm": slab["max_displacement"],
-                "solve_time_s": slab["time_s"]["total"],
+                "dofs": slab.dofs,
+                "max_displacement_mm": slab.max_displacement,
+                "solve_time_s": slab.time_s.total,
             },
             "ct": ct,
             "patient": {

@@ -22,12 +22,11 @@ use maxillo_fem::element::mass::MassKind;
 use maxillo_fem::model::Model;
 use maxillo_fem::solve::analysis::{Analysis, Increment, IncrementLog, StepResult};
 use maxillo_fem::solve::linear::{
-    Options, OrderingChoice, PrecisionChoice, SolverChoice, StaticSolution, Stats,
+    Options, OrderingChoice, PrecisionChoice, SolverChoice, StaticSolution,
 };
 use maxillo_fem::solve::SolveError;
 use maxillo_io::deck::{self, Deck};
 use maxillo_io::vtu::{self, Values};
-use serde_json::json;
 
 use crate::output;
 use crate::progress::Progress;
@@ -112,17 +111,13 @@ pub fn run(args: &Args) -> Result<()> {
     let s = solve_deck(args)?;
     println!(
         "solve: {} nodes, {} elements, {} dofs; largest displacement {:.6e} at node {} (deck units)",
-        s["nodes"],
-        s["elements"],
-        s["dofs"],
-        s["max_displacement"].as_f64().unwrap_or(f64::NAN),
-        s["max_displacement_node"]
+        s.nodes, s.elements, s.dofs, s.max_displacement, s.max_displacement_node
     );
     Ok(())
 }
 
 /// Solves the deck and writes the outputs; returns the summary.
-pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
+pub fn solve_deck(args: &Args) -> Result<summary::SolveSummary> {
     let t_start = Instant::now();
     let ordering = match args.ordering.to_ascii_lowercase().as_str() {
         "auto" => OrderingChoice::Auto,
@@ -213,7 +208,7 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
         if let Ok(StepResult::Linear(s)) = &outcome {
             let what = format!("step {} ({})", i + 1, step.name);
             let (check, w) = results::small_strain_warnings(model, &s.u, &what);
-            run.checks.insert(step.name.clone(), json!(check));
+            run.checks.insert(step.name.clone(), check);
             run.warnings.extend(w);
         }
         match outcome {
@@ -236,12 +231,12 @@ pub fn solve_deck(args: &Args) -> Result<serde_json::Value> {
                     step.name,
                     output::paragraph(&err)
                 ));
-                run.stopped = Some(json!({
-                    "step": i + 1,
-                    "step_name": step.name,
-                    "increments_completed": analysis.increments_completed(),
-                    "message": output::paragraph(&err),
-                }));
+                run.stopped = Some(summary::Stopped {
+                    step: i + 1,
+                    step_name: step.name.clone(),
+                    increments_completed: analysis.increments_completed(),
+                    message: output::paragraph(&err),
+                });
                 break;
             }
         }
@@ -298,11 +293,11 @@ struct Run<'m> {
     results: Vec<StepResult>,
     /// Increments of the step in progress (summary entries).
     current: Vec<IncrementLog>,
-    stopped: Option<serde_json::Value>,
+    stopped: Option<summary::Stopped>,
     /// The first failure to write an increment's file.
     write_failure: Option<anyhow::Error>,
     /// Small-strain checks of the linear steps, by step name.
-    checks: std::collections::BTreeMap<String, serde_json::Value>,
+    checks: std::collections::BTreeMap<String, maxillo_fem::validity::SmallStrainCheck>,
     /// Warnings for summary.json (also printed on stderr).
     warnings: Vec<String>,
 }
