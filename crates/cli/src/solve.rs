@@ -18,21 +18,21 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{anyhow, bail, Context, Result};
-use maxillo_fem::element::mass::MassKind;
 use maxillo_fem::model::Model;
-use maxillo_fem::solve::analysis::{Analysis, Increment, IncrementLog, StepResult};
-use maxillo_fem::solve::linear::{
-    Options, OrderingChoice, PrecisionChoice, SolverChoice, StaticSolution,
-};
+use maxillo_fem::solve::analysis::{Analysis, IncrementLog, StepResult};
+use maxillo_fem::solve::linear::StaticSolution;
 use maxillo_fem::solve::SolveError;
 use maxillo_io::deck::{self, Deck};
-use maxillo_io::vtu::{self, Values};
+use maxillo_io::vtu::Values;
 
 use crate::output;
 use crate::progress::Progress;
 use crate::results;
 
+mod config;
+mod run;
 mod summary;
+use run::Run;
 use summary::summary;
 pub(crate) use summary::write_nonlinear_vtu;
 
@@ -119,52 +119,7 @@ pub fn run(args: &Args) -> Result<()> {
 /// Solves the deck and writes the outputs; returns the summary.
 pub fn solve_deck(args: &Args) -> Result<summary::SolveSummary> {
     let t_start = Instant::now();
-    let ordering = match args.ordering.to_ascii_lowercase().as_str() {
-        "auto" => OrderingChoice::Auto,
-        "amd" => OrderingChoice::Amd,
-        "nd" | "metis" => OrderingChoice::NestedDissection,
-        other => bail!("--ordering {other:?}: expected auto, amd or nd"),
-    };
-    let threads = match args.threads {
-        Some(0) => bail!("--threads 0: expected at least 1 thread"),
-        Some(n) => {
-            // Assembly and recovery run on rayon's pool, the factorization on faer's
-            // threads: both get n. (Already built when called from `demo`: then it stays.)
-            let _ = rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build_global();
-            n
-        }
-        None => rayon::current_num_threads(),
-    };
-    let solver = match args.solver.to_ascii_lowercase().as_str() {
-        "auto" => SolverChoice::Auto,
-        "direct" => SolverChoice::Direct,
-        "cg" => SolverChoice::Cg,
-        other => bail!("--solver {other:?}: expected auto, direct or cg"),
-    };
-    let precision = match args.precision.to_ascii_lowercase().as_str() {
-        "auto" => PrecisionChoice::Auto,
-        "double" => PrecisionChoice::Double,
-        "mixed" => PrecisionChoice::Mixed,
-        other => bail!("--precision {other:?}: expected auto, double or mixed"),
-    };
-    let mass = match args.mass.to_ascii_lowercase().as_str() {
-        "consistent" => MassKind::Consistent,
-        "lumped" => MassKind::Lumped,
-        other => bail!("--mass {other:?}: expected consistent or lumped"),
-    };
-    let max_increments = match args.guards.max_increments {
-        Some(0) => bail!("--max-increments 0: expected at least 1 increment"),
-        n => n,
-    };
-    let deadline = match args.guards.time_limit {
-        Some(s) if !(s.is_finite() && s > 0.0 && s < 1e9) => {
-            bail!("--time-limit {s}: expected a positive number of seconds")
-        }
-        Some(s) => Some(t_start + std::time::Duration::from_secs_f64(s)),
-        None => None,
-    };
+    let (options, mass) = config::options(args, t_start)?;
     let progress = Progress::new();
 
     progress.phase("reading deck");
@@ -182,15 +137,6 @@ pub fn solve_deck(args: &Args) -> Result<summary::SolveSummary> {
             args.deck.display()
         );
     }
-    let options = Options {
-        solver,
-        ordering,
-        precision,
-        threads,
-        max_increments,
-        deadline,
-        ..Options::default()
-    };
     output::ensure_dir(&args.out)?;
     let mut run = Run::new(model, &args.out);
     let mut analysis = Analysis::new(model);
@@ -281,94 +227,5 @@ pub fn solve_deck(args: &Args) -> Result<summary::SolveSummary> {
     match failure {
         Some(e) => Err(output::KeptFailure(output::paragraph(&e)).into()),
         None => Ok(summary),
-    }
-}
-
-/// What a run writes as it goes: every converged increment's VTU, indexed by the PVD.
-struct Run<'m> {
-    model: &'m Model,
-    out: PathBuf,
-    /// (time, file) of every increment written, for `result.pvd`.
-    pvd: Vec<(f64, String)>,
-    results: Vec<StepResult>,
-    /// Increments of the step in progress (summary entries).
-    current: Vec<IncrementLog>,
-    stopped: Option<summary::Stopped>,
-    /// The first failure to write an increment's file.
-    write_failure: Option<anyhow::Error>,
-    /// Small-strain checks of the linear steps, by step name.
-    checks: std::collections::BTreeMap<String, maxillo_fem::validity::SmallStrainCheck>,
-    /// Warnings for summary.json (also printed on stderr).
-    warnings: Vec<String>,
-}
-
-impl<'m> Run<'m> {
-    fn new(model: &'m Model, out: &std::path::Path) -> Self {
-        Run {
-            model,
-            out: out.to_path_buf(),
-            pvd: Vec::new(),
-            results: Vec::new(),
-            current: Vec::new(),
-            stopped: None,
-            write_failure: None,
-            checks: Default::default(),
-            warnings: Vec::new(),
-        }
-    }
-
-    /// Shows a converged increment (a bar with the step's percentage and ETA on a terminal,
-    /// one line on stderr otherwise) and writes it.
-    fn increment(&mut self, inc: &Increment<'_>, progress: &Progress) {
-        let step = &self.model.steps[inc.step];
-        let r = inc.log;
-        let fraction = if inc.step_total > 0.0 {
-            r.time / inc.step_total
-        } else {
-            1.0
-        };
-        let line = format!(
-            "step {} ({}) increment {}: time {:.4e} of {:.4e} ({:.0}%), {} iterations, {} cutbacks",
-            inc.step + 1,
-            step.name,
-            r.increment,
-            r.time,
-            inc.step_total,
-            100.0 * fraction,
-            r.iterations,
-            r.cutbacks
-        );
-        progress.fraction(fraction, &line);
-        self.current.push(r.clone());
-        if self.write_failure.is_none() {
-            if let Err(e) = self.write_increment(inc) {
-                self.write_failure = Some(e);
-            }
-        }
-    }
-
-    /// Writes one increment's VTU and rewrites the PVD index.
-    fn write_increment(&mut self, inc: &Increment<'_>) -> Result<()> {
-        let dir = self.out.join(format!("step-{}", inc.step + 1));
-        output::ensure_dir(&dir)?;
-        let name = format!("step-{}/increment-{}.vtu", inc.step + 1, inc.log.increment);
-        write_nonlinear_vtu(&self.out.join(&name), self.model, inc.u, None, inc.va)?;
-        self.pvd.push((inc.time_offset + inc.log.time, name));
-        let entries: Vec<(f64, &str)> = self.pvd.iter().map(|(t, n)| (*t, n.as_str())).collect();
-        vtu::write_pvd(&self.out.join("result.pvd"), &entries)?;
-        Ok(())
-    }
-
-    fn write_result_vtu(&self, path: &std::path::Path, r: &StepResult) -> Result<()> {
-        match r {
-            StepResult::Linear(s) => results::write_static_vtu(path, self.model, s),
-            StepResult::Nonlinear(s) => {
-                let va = match (&s.velocity, &s.acceleration) {
-                    (Some(v), Some(a)) => Some((v.as_slice(), a.as_slice())),
-                    _ => None,
-                };
-                write_nonlinear_vtu(path, self.model, &s.u, Some(&s.reactions), va)
-            }
-        }
     }
 }
