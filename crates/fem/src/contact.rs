@@ -24,6 +24,7 @@
 use std::time::Instant;
 
 use crate::assembly::{self, Dof, DofMap};
+use crate::linalg::CholeskySolver;
 use crate::model::{Model, Step};
 use crate::solve::linear::{
     analyse, check_elements, element_stiffness, external_forces, prescribed_of, singular_error,
@@ -243,54 +244,14 @@ pub fn solve_static_contact_tied(
     options: &ContactOptions,
 ) -> Result<ContactSolution, ContactError> {
     let t = Instant::now();
-    let input = |what: String| ContactError::Input { what };
-    if model.dofs_per_node() != 3 {
-        return Err(input("only 3D models".into()));
-    }
-    if !(options.tolerance > 0.0 && options.max_iterations >= 1)
-        || options.penalty.is_some_and(|k| !(k.is_finite() && k > 0.0))
-    {
-        return Err(input(format!("invalid options {options:?}")));
-    }
-    let nn = model.mesh.num_nodes();
-    if let Some(&a) = slaves
-        .iter()
-        .chain(ties.iter().map(|t| &t.node))
-        .find(|&&a| a >= nn)
-    {
-        return Err(input(format!("slave node index {a} beyond the {nn} nodes")));
-    }
-    check_elements(model)?;
-    let prescribed = prescribed_of(model, step);
-    let mut dofs = DofMap::new(&model.mesh, 3, &prescribed);
-    let fixed: Vec<usize> = dofs.fixed.iter().map(|&(g, _)| g).collect();
-    if let Some(free) = rigid::free_rigid_motion(&model.mesh, 3, &fixed) {
-        return Err(SolveError::RigidBody {
-            motions: free.motions.join(", "),
-            node: free.node_label,
-            part_nodes: free.part_nodes,
-        }
-        .into());
-    }
-    let f_ext = external_forces(model, step)?;
-    let (mut solver, _, _, _) = analyse(model, &mut dofs, &Options::default())?;
+    let Prepared {
+        dofs,
+        mut solver,
+        mut k_values,
+        mut rhs0,
+        penalty,
+    } = prepare(model, step, slaves, ties, options)?;
     let n = dofs.num_equations();
-    let mut k_values = vec![0.0; solver.pattern().nnz()];
-    let mut rhs0 = vec![0.0; n];
-    for (eq, &g) in dofs.equations.iter().enumerate() {
-        rhs0[eq] = f_ext[g];
-    }
-    assembly::assemble(
-        &model.mesh,
-        &dofs,
-        solver.pattern(),
-        &mut k_values,
-        &mut rhs0,
-        |e| element_stiffness(model, e).map(|k| (k, None)),
-    )?;
-    let penalty = options.penalty.unwrap_or_else(|| {
-        10.0 * largest_diagonal(&dofs, solver.pattern(), &k_values, slaves.iter().copied())
-    });
     let coords = &model.mesh.coords;
     if !ties.is_empty() {
         let k_tie = TIE_PENALTY_FACTOR
@@ -318,9 +279,6 @@ pub fn solve_static_contact_tied(
         .map(|&a| obstacle.closest(coords[a]))
         .collect();
     let mut gap = vec![f64::INFINITY; ns];
-    let gap_of = |x: [f64; 3], f: &([f64; 3], [f64; 3])| -> f64 {
-        (0..3).map(|k| f.1[k] * (x[k] - f.0[k])).sum()
-    };
     // the first solve is without contact: it decides where contact starts
     for it in 1..=options.max_iterations {
         let mut values = k_values.clone();
@@ -350,35 +308,16 @@ pub fn solve_static_contact_tied(
             .map_err(|e| singular_error(model, &dofs, e))?;
         solver.solve_in_place(&mut rhs);
         let u = dofs.expand(&rhs);
-        let mut changed = 0usize;
-        let mut deepest: f64 = 0.0;
-        let mut deepest_node = slaves.first().copied().unwrap_or(0);
-        for i in 0..ns {
-            let a = slaves[i];
-            let x = [0, 1, 2].map(|k| coords[a][k] + u[3 * a + k]);
-            let g = frame[i].map_or(f64::INFINITY, |f| gap_of(x, &f));
-            let p = lambda[i] - penalty * g;
-            let now = if active[i] { p > 0.0 } else { g < 0.0 };
-            // a change counts when the node is off its surface by more than the
-            // tolerance: one touching within it may flip without changing the answer
-            if now != active[i] && g.abs() > options.tolerance {
-                changed += 1;
-            }
-            // a node that comes into contact starts with no multiplier: the penalty
-            // alone pushes it out in the next solve
-            lambda[i] = if now && active[i] { p.max(0.0) } else { 0.0 };
-            active[i] = now;
-            if let Some(f) = obstacle.closest(x) {
-                frame[i] = Some(f);
-                gap[i] = gap_of(x, &f);
-            } else {
-                gap[i] = g;
-            }
-            if -gap[i] > deepest {
-                deepest = -gap[i];
-                deepest_node = a;
-            }
-        }
+        let (changed, deepest, deepest_node) = update_active_set(
+            slaves,
+            coords,
+            &u,
+            obstacle,
+            penalty,
+            options.tolerance,
+            (&mut lambda, &mut active),
+            (&mut frame, &mut gap),
+        );
         if changed == 0 && deepest <= options.tolerance {
             solver.release();
             return Ok(ContactSolution {
@@ -415,4 +354,130 @@ pub fn solve_static_contact_tied(
         node_label: 0,
         changed: 0,
     })
+}
+
+/// The linear system of a contact problem before any contact: the numbering, the factor's
+/// pattern, the stiffness and load, and the contact penalty.
+struct Prepared {
+    dofs: DofMap,
+    solver: CholeskySolver,
+    k_values: Vec<f64>,
+    rhs0: Vec<f64>,
+    penalty: f64,
+}
+
+/// Checks the input and assembles the system without contact.
+fn prepare(
+    model: &Model,
+    step: &Step,
+    slaves: &[usize],
+    ties: &[Tie],
+    options: &ContactOptions,
+) -> Result<Prepared, ContactError> {
+    let input = |what: String| ContactError::Input { what };
+    if model.dofs_per_node() != 3 {
+        return Err(input("only 3D models".into()));
+    }
+    if !(options.tolerance > 0.0 && options.max_iterations >= 1)
+        || options.penalty.is_some_and(|k| !(k.is_finite() && k > 0.0))
+    {
+        return Err(input(format!("invalid options {options:?}")));
+    }
+    let nn = model.mesh.num_nodes();
+    if let Some(&a) = slaves
+        .iter()
+        .chain(ties.iter().map(|t| &t.node))
+        .find(|&&a| a >= nn)
+    {
+        return Err(input(format!("slave node index {a} beyond the {nn} nodes")));
+    }
+    check_elements(model)?;
+    let prescribed = prescribed_of(model, step);
+    let mut dofs = DofMap::new(&model.mesh, 3, &prescribed);
+    let fixed: Vec<usize> = dofs.fixed.iter().map(|&(g, _)| g).collect();
+    if let Some(free) = rigid::free_rigid_motion(&model.mesh, 3, &fixed) {
+        return Err(SolveError::RigidBody {
+            motions: free.motions.join(", "),
+            node: free.node_label,
+            part_nodes: free.part_nodes,
+        }
+        .into());
+    }
+    let f_ext = external_forces(model, step)?;
+    let (solver, _, _, _) = analyse(model, &mut dofs, &Options::default())?;
+    let n = dofs.num_equations();
+    let mut k_values = vec![0.0; solver.pattern().nnz()];
+    let mut rhs0 = vec![0.0; n];
+    for (eq, &g) in dofs.equations.iter().enumerate() {
+        rhs0[eq] = f_ext[g];
+    }
+    assembly::assemble(
+        &model.mesh,
+        &dofs,
+        solver.pattern(),
+        &mut k_values,
+        &mut rhs0,
+        |e| element_stiffness(model, e).map(|k| (k, None)),
+    )?;
+    let penalty = options.penalty.unwrap_or_else(|| {
+        10.0 * largest_diagonal(&dofs, solver.pattern(), &k_values, slaves.iter().copied())
+    });
+    Ok(Prepared {
+        dofs,
+        solver,
+        k_values,
+        rhs0,
+        penalty,
+    })
+}
+
+/// One augmented-Lagrangian update after a solve: each slave node's gap to its closest
+/// surface point, whether it is in contact and its multiplier; returns how many nodes
+/// changed state beyond `tolerance`, the deepest penetration and its node.
+fn update_active_set(
+    slaves: &[usize],
+    coords: &[[f64; 3]],
+    u: &[f64],
+    obstacle: &dyn Obstacle,
+    penalty: f64,
+    tolerance: f64,
+    state: (&mut [f64], &mut [bool]),
+    surface: (&mut [Option<([f64; 3], [f64; 3])>], &mut [f64]),
+) -> (usize, f64, usize) {
+    let (lambda, active) = state;
+    let (frame, gap) = surface;
+    let ns = slaves.len();
+    let gap_of = |x: [f64; 3], f: &([f64; 3], [f64; 3])| -> f64 {
+        (0..3).map(|k| f.1[k] * (x[k] - f.0[k])).sum()
+    };
+    let mut changed = 0usize;
+    let mut deepest: f64 = 0.0;
+    let mut deepest_node = slaves.first().copied().unwrap_or(0);
+    for i in 0..ns {
+        let a = slaves[i];
+        let x = [0, 1, 2].map(|k| coords[a][k] + u[3 * a + k]);
+        let g = frame[i].map_or(f64::INFINITY, |f| gap_of(x, &f));
+        let p = lambda[i] - penalty * g;
+        let now = if active[i] { p > 0.0 } else { g < 0.0 };
+        // a change counts when the node is off its surface by more than the
+        // tolerance: one touching within it may flip without changing the answer
+        if now != active[i] && g.abs() > tolerance {
+            changed += 1;
+        }
+        // a node that comes into contact starts with no multiplier: the penalty
+        // alone pushes it out in the next solve
+        lambda[i] = if now && active[i] { p.max(0.0) } else { 0.0 };
+        active[i] = now;
+        if let Some(f) = obstacle.closest(x) {
+            frame[i] = Some(f);
+            gap[i] = gap_of(x, &f);
+        } else {
+            gap[i] = g;
+        }
+        if -gap[i] > deepest {
+            deepest = -gap[i];
+            deepest_node = a;
+        }
+    }
+    (changed, deepest, deepest_node)
 }

@@ -170,49 +170,7 @@ pub fn solve_dynamic(
         },
     };
     // Mass and damping, once.
-    let element_mass = |e: usize| -> Result<nalgebra::DMatrix<f64>, Failure> {
-        let el = &model.mesh.elements[e];
-        let mat = model.material_of(e);
-        let rho = mat.density.ok_or_else(|| {
-            Failure::Fatal(SolveError::NoDensity {
-                element: el.label,
-                material: mat.name.clone(),
-            })
-        })?;
-        let coords = model.mesh.element_coords(e);
-        mass(
-            el.kind,
-            &coords,
-            rho,
-            model.sections[e].thickness,
-            mass_kind,
-        )
-        .map_err(|s| {
-            Failure::Fatal(SolveError::Element {
-                element: el.label,
-                kind: el.kind.name(),
-                source: s,
-            })
-        })
-    };
-    let m = sys.assemble_matrix(element_mass).map_err(fatal)?;
-    let damped = model.materials.iter().any(|mm| mm.damping.is_some());
-    let c = if damped {
-        let sref: &System = sys;
-        Some(
-            sref.assemble_matrix(|e| {
-                let d = model.material_of(e).damping.unwrap_or_default();
-                let mut out = element_mass(e)? * d.alpha;
-                if d.beta != 0.0 {
-                    out += sref.initial_stiffness(e)? * d.beta;
-                }
-                Ok(out)
-            })
-            .map_err(fatal)?,
-        )
-    } else {
-        None
-    };
+    let (m, c) = mass_and_damping(sys, mass_kind).map_err(fatal)?;
 
     let alpha = dynamic.alpha;
     let beta = (1.0 - alpha).powi(2) / 4.0;
@@ -229,32 +187,21 @@ pub fn solve_dynamic(
     let free_of = |sys: &System, full: &[f64]| sys.free(full);
 
     // Initial acceleration.
-    let asm = sys.assemble(&u, true, None).map_err(fatal)?;
-    let dt0 = dynamic.initial.min(dynamic.total);
-    let s = beta * (1.0 + alpha) * (dt0 / 10.0).powi(2);
-    let mut lhs = sys.values.clone();
-    for (i, val) in lhs.iter_mut().enumerate() {
-        *val = m[i] + s * *val;
-    }
-    let vf = free_of(sys, &v);
-    let cv0 = c.as_ref().map(|c| sys.pattern.mul(c, &vf));
-    let mut rhs: Vec<f64> = sys
-        .dofs
-        .equations
-        .iter()
-        .enumerate()
-        .map(|(eq, &g)| f_ext[g] - asm.f_int[g] - cv0.as_ref().map_or(0.0, |c| c[eq]))
-        .collect();
-    sys.factor(Some(&lhs)).map_err(fatal)?;
-    sys.solve(&mut rhs).map_err(fatal)?;
-    let mut a = vec![0.0; ndof];
-    for (eq, &g) in sys.dofs.equations.iter().enumerate() {
-        a[g] = rhs[eq];
-    }
+    let (mut a, asm) = initial_acceleration(
+        sys,
+        &m,
+        c.as_deref(),
+        &f_ext,
+        &u,
+        &v,
+        dt0_scale(dynamic, alpha, beta),
+    )
+    .map_err(fatal)?;
     let mut f_int_n = asm.f_int;
 
     let controls = step.controls;
     let total = dynamic.total;
+    let dt0 = dynamic.initial.min(dynamic.total);
     let mut clock = Incrementer::new(
         total,
         dt0,
@@ -366,4 +313,97 @@ pub fn solve_dynamic(
         reactions,
         increments,
     })
+}
+
+/// The assembled mass matrix (consistent or lumped) and, where a material has Rayleigh
+/// damping, the damping matrix alpha M + beta K0, in the system's pattern.
+fn mass_and_damping(
+    sys: &System,
+    mass_kind: MassKind,
+) -> Result<(Vec<f64>, Option<Vec<f64>>), Failure> {
+    let model: &Model = sys.model;
+    let element_mass = |e: usize| -> Result<nalgebra::DMatrix<f64>, Failure> {
+        let el = &model.mesh.elements[e];
+        let mat = model.material_of(e);
+        let rho = mat.density.ok_or_else(|| {
+            Failure::Fatal(SolveError::NoDensity {
+                element: el.label,
+                material: mat.name.clone(),
+            })
+        })?;
+        let coords = model.mesh.element_coords(e);
+        mass(
+            el.kind,
+            &coords,
+            rho,
+            model.sections[e].thickness,
+            mass_kind,
+        )
+        .map_err(|s| {
+            Failure::Fatal(SolveError::Element {
+                element: el.label,
+                kind: el.kind.name(),
+                source: s,
+            })
+        })
+    };
+    let m = sys.assemble_matrix(element_mass)?;
+    let damped = model.materials.iter().any(|mm| mm.damping.is_some());
+    let c = if damped {
+        let sref: &System = sys;
+        Some(sref.assemble_matrix(|e| {
+            let d = model.material_of(e).damping.unwrap_or_default();
+            let mut out = element_mass(e)? * d.alpha;
+            if d.beta != 0.0 {
+                out += sref.initial_stiffness(e)? * d.beta;
+            }
+            Ok(out)
+        })?)
+    } else {
+        None
+    };
+
+    Ok((m, c))
+}
+
+/// The acceleration at the start of a step, from M a = f_ext - f_int - C v (with a small
+/// stiffness share `s` K on the left so that massless directions stay solvable); returns it
+/// with the assembly at `u`.
+fn initial_acceleration(
+    sys: &mut System,
+    m: &[f64],
+    c: Option<&[f64]>,
+    f_ext: &[f64],
+    u: &[f64],
+    v: &[f64],
+    s: f64,
+) -> Result<(Vec<f64>, super::newton::Assembled), Failure> {
+    let ndof = sys.dofs.dofs.len();
+    let asm = sys.assemble(u, true, None)?;
+    let mut lhs = sys.values.clone();
+    for (i, val) in lhs.iter_mut().enumerate() {
+        *val = m[i] + s * *val;
+    }
+    let vf = sys.free(v);
+    let cv0 = c.map(|c| sys.pattern.mul(c, &vf));
+    let mut rhs: Vec<f64> = sys
+        .dofs
+        .equations
+        .iter()
+        .enumerate()
+        .map(|(eq, &g)| f_ext[g] - asm.f_int[g] - cv0.as_ref().map_or(0.0, |c| c[eq]))
+        .collect();
+    sys.factor(Some(&lhs))?;
+    sys.solve(&mut rhs)?;
+    let mut a = vec![0.0; ndof];
+    for (eq, &g) in sys.dofs.equations.iter().enumerate() {
+        a[g] = rhs[eq];
+    }
+    Ok((a, asm))
+}
+
+/// The stiffness share of the initial-acceleration system: beta (1 + alpha) (dt0 / 10)^2.
+fn dt0_scale(dynamic: &Dynamic, alpha: f64, beta: f64) -> f64 {
+    let dt0 = dynamic.initial.min(dynamic.total);
+    beta * (1.0 + alpha) * (dt0 / 10.0).powi(2)
 }

@@ -559,76 +559,7 @@ pub(crate) fn newton(
         let mut eta = 1.0;
         let mut trial = problem.evaluate(sys, u, true, None);
         if controls.line_search {
-            let needs = match &trial {
-                Err(Failure::Inverted { .. }) => true,
-                Ok((r1, _)) => {
-                    let s1: f64 = du.iter().zip(r1).map(|(a, b)| a * b).sum();
-                    s1.abs() > 0.5 * s0.abs()
-                }
-                Err(_) => false,
-            };
-            if needs {
-                let mut best: Option<(f64, f64)> = None;
-                let (mut lo, mut s_lo) = (0.0, s0);
-                let mut hi_s = match &trial {
-                    Ok((r1, _)) => Some(du.iter().zip(r1).map(|(a, b)| a * b).sum::<f64>()),
-                    Err(_) => None,
-                };
-                let mut hi = 1.0;
-                for _ in 0..5 {
-                    let next = match hi_s {
-                        // Secant on s(eta) between lo and hi, kept inside (lo, hi).
-                        Some(sh) if (s_lo - sh).abs() > 0.0 => {
-                            let x = lo + (hi - lo) * s_lo / (s_lo - sh);
-                            x.clamp(lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo))
-                        }
-                        _ => 0.5 * (lo + hi),
-                    };
-                    let eta_try = next.max(0.05);
-                    set(u, eta_try);
-                    match problem.evaluate(sys, u, false, None) {
-                        Ok((rt, _)) => {
-                            let st: f64 = du.iter().zip(&rt).map(|(a, b)| a * b).sum();
-                            if best.is_none_or(|(_, sb)| st.abs() < sb.abs()) {
-                                best = Some((eta_try, st));
-                            }
-                            if st.abs() <= 0.5 * s0.abs() {
-                                break;
-                            }
-                            if st.signum() == s_lo.signum() {
-                                lo = eta_try;
-                                s_lo = st;
-                            } else {
-                                hi = eta_try;
-                                hi_s = Some(st);
-                            }
-                        }
-                        Err(Failure::Inverted { .. }) => {
-                            hi = eta_try;
-                            hi_s = None;
-                        }
-                        Err(e) => return Err(e),
-                    }
-                }
-                let keep_full = matches!(
-                    (&trial, best),
-                    (Ok((r1, _)), Some((_, sb)))
-                        if du.iter().zip(r1).map(|(a, b)| a * b).sum::<f64>().abs() <= sb.abs()
-                );
-                match best {
-                    Some((e, _)) if !keep_full => {
-                        eta = e;
-                        set(u, eta);
-                        trial = problem.evaluate(sys, u, true, None);
-                    }
-                    // The full step stands; evaluate it again so that the problem's
-                    // last state is this one.
-                    _ => {
-                        set(u, 1.0);
-                        trial = problem.evaluate(sys, u, true, None);
-                    }
-                }
-            }
+            (eta, trial) = line_search(sys, problem, u, &set, &du, s0, trial)?;
         }
         let (r_new, q_new) = trial?;
         first = false;
@@ -663,4 +594,95 @@ pub(crate) fn newton(
             return Err(Failure::Diverged);
         }
     }
+}
+
+/// The result of evaluating the residual at a trial state.
+type Trial = Result<(Vec<f64>, f64), Failure>;
+
+/// The line search of a Newton iteration: when the full step `du` leaves more than half of
+/// the directional residual s0 = du . r (or inverts an element), a secant search on
+/// s(eta) = du . r(u + eta du) over at most five trials; returns the step length kept and
+/// the residual evaluated there (the full step's when none is better). `set(u, eta)` puts
+/// `u` at the trial state.
+fn line_search(
+    sys: &mut System,
+    problem: &mut dyn Residual,
+    u: &mut [f64],
+    set: &dyn Fn(&mut [f64], f64),
+    du: &[f64],
+    s0: f64,
+    mut trial: Trial,
+) -> Result<(f64, Trial), Failure> {
+    let mut eta = 1.0;
+    let needs = match &trial {
+        Err(Failure::Inverted { .. }) => true,
+        Ok((r1, _)) => {
+            let s1: f64 = du.iter().zip(r1).map(|(a, b)| a * b).sum();
+            s1.abs() > 0.5 * s0.abs()
+        }
+        Err(_) => false,
+    };
+    if needs {
+        let mut best: Option<(f64, f64)> = None;
+        let (mut lo, mut s_lo) = (0.0, s0);
+        let mut hi_s = match &trial {
+            Ok((r1, _)) => Some(du.iter().zip(r1).map(|(a, b)| a * b).sum::<f64>()),
+            Err(_) => None,
+        };
+        let mut hi = 1.0;
+        for _ in 0..5 {
+            let next = match hi_s {
+                // Secant on s(eta) between lo and hi, kept inside (lo, hi).
+                Some(sh) if (s_lo - sh).abs() > 0.0 => {
+                    let x = lo + (hi - lo) * s_lo / (s_lo - sh);
+                    x.clamp(lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo))
+                }
+                _ => 0.5 * (lo + hi),
+            };
+            let eta_try = next.max(0.05);
+            set(u, eta_try);
+            match problem.evaluate(sys, u, false, None) {
+                Ok((rt, _)) => {
+                    let st: f64 = du.iter().zip(&rt).map(|(a, b)| a * b).sum();
+                    if best.is_none_or(|(_, sb)| st.abs() < sb.abs()) {
+                        best = Some((eta_try, st));
+                    }
+                    if st.abs() <= 0.5 * s0.abs() {
+                        break;
+                    }
+                    if st.signum() == s_lo.signum() {
+                        lo = eta_try;
+                        s_lo = st;
+                    } else {
+                        hi = eta_try;
+                        hi_s = Some(st);
+                    }
+                }
+                Err(Failure::Inverted { .. }) => {
+                    hi = eta_try;
+                    hi_s = None;
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        let keep_full = matches!(
+            (&trial, best),
+            (Ok((r1, _)), Some((_, sb)))
+                if du.iter().zip(r1).map(|(a, b)| a * b).sum::<f64>().abs() <= sb.abs()
+        );
+        match best {
+            Some((e, _)) if !keep_full => {
+                eta = e;
+                set(u, eta);
+                trial = problem.evaluate(sys, u, true, None);
+            }
+            // The full step stands; evaluate it again so that the problem's
+            // last state is this one.
+            _ => {
+                set(u, 1.0);
+                trial = problem.evaluate(sys, u, true, None);
+            }
+        }
+    }
+    Ok((eta, trial))
 }
