@@ -80,38 +80,7 @@ impl Planner {
             &mut rhs,
             |e| element_stiffness(model, e).map(|k| (k, None)),
         )?;
-        // K_fc: free row, fixed index, value
-        let touching: Vec<usize> = (0..model.mesh.elements.len())
-            .filter(|&e| {
-                model.mesh.elements[e]
-                    .nodes
-                    .iter()
-                    .any(|&a| (0..3).any(|d| matches!(dofs.dofs[3 * a + d], Dof::Fixed(_))))
-            })
-            .collect();
-        let blocks: Vec<Result<Vec<(usize, usize, f64)>, SolveError>> = touching
-            .par_iter()
-            .map(|&e| {
-                let k = element_stiffness(model, e)?;
-                let g = dofs.element_dofs(&model.mesh.elements[e].nodes);
-                let mut out = Vec::new();
-                for (q, &gq) in g.iter().enumerate() {
-                    let Dof::Fixed(c) = dofs.dofs[gq] else {
-                        continue;
-                    };
-                    for (p, &gp) in g.iter().enumerate() {
-                        if let Dof::Free(r) = dofs.dofs[gp] {
-                            out.push((r, c, k[(p, q)]));
-                        }
-                    }
-                }
-                Ok(out)
-            })
-            .collect();
-        let mut coupling = Vec::new();
-        for b in blocks {
-            coupling.extend(b?);
-        }
+        let coupling = free_fixed_coupling(model, &dofs)?;
         // the released tissue's ties: the same penalty as the full solve's
         let k_tie = maxillo_fem::contact::TIE_PENALTY_FACTOR
             * maxillo_fem::contact::largest_diagonal(
@@ -273,4 +242,44 @@ impl Planner {
             u,
         }
     }
+}
+
+/// The stiffness between free and prescribed dofs, K_fc, as (free row, fixed index, value)
+/// entries: what a unit motion of the bone loads the soft tissue with.
+fn free_fixed_coupling(
+    model: &maxillo_fem::model::Model,
+    dofs: &DofMap,
+) -> Result<Vec<(usize, usize, f64)>, SolveError> {
+    let touching: Vec<usize> = (0..model.mesh.elements.len())
+        .filter(|&e| {
+            model.mesh.elements[e]
+                .nodes
+                .iter()
+                .any(|&a| (0..3).any(|d| matches!(dofs.dofs[3 * a + d], Dof::Fixed(_))))
+        })
+        .collect();
+    let blocks: Vec<Result<Vec<(usize, usize, f64)>, SolveError>> = touching
+        .par_iter()
+        .map(|&e| {
+            let k = element_stiffness(model, e)?;
+            let g = dofs.element_dofs(&model.mesh.elements[e].nodes);
+            let mut out = Vec::new();
+            for (q, &gq) in g.iter().enumerate() {
+                let Dof::Fixed(c) = dofs.dofs[gq] else {
+                    continue;
+                };
+                for (p, &gp) in g.iter().enumerate() {
+                    if let Dof::Free(r) = dofs.dofs[gp] {
+                        out.push((r, c, k[(p, q)]));
+                    }
+                }
+            }
+            Ok(out)
+        })
+        .collect();
+    let mut coupling = Vec::new();
+    for b in blocks {
+        coupling.extend(b?);
+    }
+    Ok(coupling)
 }
