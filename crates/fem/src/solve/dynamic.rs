@@ -159,16 +159,7 @@ pub fn solve_dynamic(
 ) -> Result<DynamicSolution, SolveError> {
     let model: &Model = sys.model;
     let ndof = sys.dofs.dofs.len();
-    let fatal = |f: Failure| match f {
-        Failure::Fatal(e) => e,
-        other => SolveError::NotConverged {
-            increment: 0,
-            time: 0.0,
-            size: dynamic.initial,
-            minimum: dynamic.minimum,
-            reason: other.describe(model),
-        },
-    };
+    let fatal = |f: Failure| at_start(f, model, dynamic);
     // Mass and damping, once.
     let (m, c) = mass_and_damping(sys, mass_kind).map_err(fatal)?;
 
@@ -176,15 +167,7 @@ pub fn solve_dynamic(
     let beta = (1.0 - alpha).powi(2) / 4.0;
     let gamma = 0.5 - alpha;
     let f_ext = linear::external_forces(model, step)?;
-    let mut u = start.u.clone().unwrap_or_else(|| vec![0.0; ndof]);
-    for &(n, d, val) in &linear::prescribed_of(model, step) {
-        u[n * sys.dofs.dpn + d] = val;
-    }
-    let mut v = v0.map_or_else(|| vec![0.0; ndof], <[f64]>::to_vec);
-    for &(g, _) in &sys.dofs.fixed {
-        v[g] = 0.0;
-    }
-    let free_of = |sys: &System, full: &[f64]| sys.free(full);
+    let (mut u, mut v) = start_state(sys, step, start, v0);
 
     // Initial acceleration.
     let (mut a, asm) = initial_acceleration(
@@ -216,16 +199,7 @@ pub fn solve_dynamic(
     while clock.running() {
         sys.may_continue(step, increments.len(), clock.t, total)?;
         let (t, dt) = (clock.t, clock.next_size());
-        let vf = free_of(sys, &v);
-        let old: Vec<f64> = {
-            let cv = c.as_ref().map(|c| sys.pattern.mul(c, &vf));
-            sys.dofs
-                .equations
-                .iter()
-                .enumerate()
-                .map(|(eq, &g)| f_int_n[g] + cv.as_ref().map_or(0.0, |c| c[eq]))
-                .collect()
-        };
+        let old = old_forces(sys, c.as_deref(), &v, &f_int_n);
         let mut problem = Hht {
             m: &m,
             c: c.as_deref(),
@@ -249,22 +223,9 @@ pub fn solve_dynamic(
                     Some((f, _, _)) => f,
                     None => sys.assemble(&trial, false, None).map_err(fatal)?.f_int,
                 };
-                let mut a_new = vec![0.0; ndof];
-                let mut v_new = vec![0.0; ndof];
-                for (eq, &g) in sys.dofs.equations.iter().enumerate() {
-                    a_new[g] = an[eq];
-                    v_new[g] = vn[eq];
-                }
-                let after = |what: &str| {
-                    format!(
-                        "the {what} after increment {} (step time {:.6e})",
-                        increments.len() + 1,
-                        t + dt
-                    )
-                };
-                super::finite::check_finite(model, step, &f_ext, &after("displacement"), &trial)?;
-                super::finite::check_finite(model, step, &f_ext, &after("velocity"), &v_new)?;
-                super::finite::check_finite(model, step, &f_ext, &after("acceleration"), &a_new)?;
+                let (a_new, v_new) = (on_all_dofs(sys, &an), on_all_dofs(sys, &vn));
+                let state: [&[f64]; 3] = [&trial, &v_new, &a_new];
+                check_state(model, step, &f_ext, increments.len() + 1, t + dt, state)?;
                 for g in 0..ndof {
                     let du = trial[g] - u[g];
                     internal += 0.5 * (f_int_n[g] + f_int_new[g]) * du;
@@ -406,4 +367,76 @@ fn initial_acceleration(
 fn dt0_scale(dynamic: &Dynamic, alpha: f64, beta: f64) -> f64 {
     let dt0 = dynamic.initial.min(dynamic.total);
     beta * (1.0 + alpha) * (dt0 / 10.0).powi(2)
+}
+
+/// The last state's forces in the HHT balance, on the free dofs: f_int(u_n) + C v_n.
+fn old_forces(sys: &System, c: Option<&[f64]>, v: &[f64], f_int_n: &[f64]) -> Vec<f64> {
+    let vf = sys.free(v);
+    let cv = c.map(|c| sys.pattern.mul(c, &vf));
+    sys.dofs
+        .equations
+        .iter()
+        .enumerate()
+        .map(|(eq, &g)| f_int_n[g] + cv.as_ref().map_or(0.0, |c| c[eq]))
+        .collect()
+}
+
+/// Checks that the displacement, velocity and acceleration after increment `number`
+/// (ending at step time `time`) are finite.
+fn check_state(
+    model: &Model,
+    step: &Step,
+    f_ext: &[f64],
+    number: usize,
+    time: f64,
+    [u, v, a]: [&[f64]; 3],
+) -> Result<(), SolveError> {
+    for (what, x) in [("displacement", u), ("velocity", v), ("acceleration", a)] {
+        let after = format!("the {what} after increment {number} (step time {time:.6e})");
+        super::finite::check_finite(model, step, f_ext, &after, x)?;
+    }
+    Ok(())
+}
+
+/// Values on the free dofs spread over all dofs (zero on the prescribed ones).
+fn on_all_dofs(sys: &System, x: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; sys.dofs.dofs.len()];
+    for (eq, &g) in sys.dofs.equations.iter().enumerate() {
+        out[g] = x[eq];
+    }
+    out
+}
+
+/// A failure before the first increment (assembling the mass, the first solve) as an error.
+fn at_start(f: Failure, model: &Model, dynamic: &Dynamic) -> SolveError {
+    match f {
+        Failure::Fatal(e) => e,
+        other => SolveError::NotConverged {
+            increment: 0,
+            time: 0.0,
+            size: dynamic.initial,
+            minimum: dynamic.minimum,
+            reason: other.describe(model),
+        },
+    }
+}
+
+/// The displacements (the step's prescribed values in place) and velocities (zero on the
+/// prescribed dofs) the step starts from.
+fn start_state(
+    sys: &System,
+    step: &Step,
+    start: &StepStart,
+    v0: Option<&[f64]>,
+) -> (Vec<f64>, Vec<f64>) {
+    let ndof = sys.dofs.dofs.len();
+    let mut u = start.u.clone().unwrap_or_else(|| vec![0.0; ndof]);
+    for &(n, d, val) in &linear::prescribed_of(sys.model, step) {
+        u[n * sys.dofs.dpn + d] = val;
+    }
+    let mut v = v0.map_or_else(|| vec![0.0; ndof], <[f64]>::to_vec);
+    for &(g, _) in &sys.dofs.fixed {
+        v[g] = 0.0;
+    }
+    (u, v)
 }
