@@ -37,6 +37,11 @@ pub fn nested_dissection(g: &Graph) -> Vec<usize> {
     }
     let mut perm = vec![0i32; n];
     let mut iperm = vec![0i32; n];
+    // METIS draws its random choices from one process-wide generator: two orderings at once
+    // (tests, a server, parallel runs) would take from each other's sequence, and the
+    // ordering, hence the last digits of every answer, would depend on timing. One at a time.
+    static METIS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one_at_a_time = METIS.lock().unwrap_or_else(|e| e.into_inner());
     // Two separators tried at each level, the better kept: about 1% less fill (and memory)
     // on 3D meshes for a little more ordering time.
     let mut options = vec![0 as metis_sys::idx_t; metis_sys::METIS_NOPTIONS as usize];
