@@ -25,19 +25,6 @@ use maxillo_fem::solve::linear::{
     element_stiffness, prescribed_of, rigid_body_modes, solve_static, Options, SolverChoice,
 };
 
-fn peak_rss_mb() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
-                l.split_whitespace()
-                    .nth(1)
-                    .and_then(|v| v.parse::<f64>().ok())
-            })
-        })
-        .map_or(0.0, |kb| kb / 1024.0)
-}
-
 fn block(n: usize, element: &str, nu: f64) -> Model {
     let kind = ElementType::from_abaqus(element).expect("a known element name");
     let mesh = generate::block(kind, [n, n, n], [1.0, 1.0, 1.0]);
@@ -106,7 +93,7 @@ fn one(n: usize, element: &str, nu: f64, solver: &str) {
         tm.order + tm.symbolic + tm.factor + tm.precondition,
         tm.solve,
         tm.recover,
-        peak_rss_mb(),
+        maxillo_geometry::host::peak_memory_mb(),
         umax,
         corner,
         if s.note.is_empty() { "-" } else { "fallback" }

@@ -310,13 +310,14 @@ fn warm_starts_save_iterations_and_the_log_measures_the_tangent_change() {
     assert!(disagreement(&cold.u, &warm.u) < 1e-8);
 }
 
-/// The measurement behind the rebuild rule (run with `--ignored --nocapture`): larger
-/// loads change the tangent more between rebuilds; the log prints each solve's change
-/// since the build against its iterations.
+/// The measurement behind the rebuild rule (`--nocapture` prints it): larger loads change
+/// the tangent more since the hierarchy was built, and up to a change of about 12% the
+/// iterations stay well below the 1.5 times the fresh count at which the hierarchy is
+/// rebuilt, so one build serves the whole step.
 #[test]
-#[ignore = "a measurement: prints the tangent change against the iterations"]
-fn measure_iterations_against_the_tangent_change() {
+fn iterations_against_the_tangent_change() {
     let model = block("C3D8", 10, steel(0.3), |p| p);
+    let mut largest = Vec::new();
     for pressure in [40.0, 150.0] {
         let (_, log) = nonlinear_logged(&model, SolverChoice::Cg, true, pressure);
         let mut first = 0;
@@ -324,15 +325,22 @@ fn measure_iterations_against_the_tangent_change() {
             if l.fresh {
                 first = l.iterations;
             }
+            let ratio = l.iterations as f64 / first.max(1) as f64;
             eprintln!(
-                "pressure {pressure}: change {:.3e} iterations {} ({:.2} of the fresh count){}",
+                "pressure {pressure}: change {:.3e} iterations {} ({ratio:.2} of the fresh count){}",
                 l.change,
                 l.iterations,
-                l.iterations as f64 / first.max(1) as f64,
                 if l.fresh { " built" } else { "" }
             );
+            assert!(
+                ratio < 1.3,
+                "pressure {pressure}: {ratio:.2} of the fresh count"
+            );
         }
+        assert_eq!(log.iter().filter(|l| l.fresh).count(), 1, "one build");
+        largest.push(log.iter().map(|l| l.change).fold(0.0, f64::max));
     }
+    assert!(largest[1] > 1.5 * largest[0], "changes {largest:?}");
 }
 
 /// The automatic choice: conjugate gradients for a compressible block, the direct solver

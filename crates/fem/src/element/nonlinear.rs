@@ -544,7 +544,41 @@ fn condense_pressure(
     f: &mut DVector<f64>,
     k: Option<&mut DMatrix<f64>>,
 ) -> Result<(), NonlinearError> {
-    let (dpn, nn, np) = (r.dpn, r.nodes + r.bubbles, r.np);
+    let (dpn, nn) = (r.dpn, r.nodes + r.bubbles);
+    let (minv, p_c, hh) = dilatation_pressure(r, law, m, gj)?;
+    *f += g.transpose() * &p_c;
+    if let Some(k) = k {
+        let mg = &minv * g;
+        *k += mg.transpose() * (&hh * &mg);
+        for (p, (J, d)) in r.points.iter().zip(spatial) {
+            let pr: f64 = p.psi.iter().zip(p_c.iter()).map(|(a, b)| a * b).sum();
+            let s = pr * J * p.dv;
+            for a in 0..nn {
+                for bb in 0..nn {
+                    for kk in 0..dpn {
+                        for l in 0..dpn {
+                            k[(a * dpn + kk, bb * dpn + l)] +=
+                                s * (d[a][kk] * d[bb][l] - d[a][l] * d[bb][kk]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The hybrid element's projected dilatation and pressure from the pressure mass `m` and
+/// `gj = int psi J dV`: theta = psi . M^-1 gj at each point, the pressure coefficients
+/// p_c = M^-1 int psi U'(theta) dV and the volumetric tangent int psi psi^T U''(theta) dV;
+/// returns (M^-1, p_c, that tangent).
+fn dilatation_pressure(
+    r: &Reference,
+    law: &dyn Hyperelastic,
+    m: &DMatrix<f64>,
+    gj: &DVector<f64>,
+) -> Result<(DMatrix<f64>, DVector<f64>, DMatrix<f64>), NonlinearError> {
+    let np = r.np;
     let minv = m
         .clone()
         .try_inverse()
@@ -569,24 +603,5 @@ fn condense_pressure(
         hh += &psi * psi.transpose() * (vol.second * p.dv);
     }
     let p_c = &minv * &h;
-    *f += g.transpose() * &p_c;
-    if let Some(k) = k {
-        let mg = &minv * g;
-        *k += mg.transpose() * (&hh * &mg);
-        for (p, (J, d)) in r.points.iter().zip(spatial) {
-            let pr: f64 = p.psi.iter().zip(p_c.iter()).map(|(a, b)| a * b).sum();
-            let s = pr * J * p.dv;
-            for a in 0..nn {
-                for bb in 0..nn {
-                    for kk in 0..dpn {
-                        for l in 0..dpn {
-                            k[(a * dpn + kk, bb * dpn + l)] +=
-                                s * (d[a][kk] * d[bb][l] - d[a][l] * d[bb][kk]);
-                        }
-                    }
-                }
-            }
-        }
-    }
-    Ok(())
+    Ok((minv, p_c, hh))
 }

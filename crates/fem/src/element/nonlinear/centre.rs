@@ -30,24 +30,7 @@ fn condensed_pressure(
             gj[i] += p.psi[i] * det_f * p.dv;
         }
     }
-    let minv = m.try_inverse().ok_or(ElementError::NonPositiveJacobian {
-        det: 0.0,
-        location: "pressure projection (degenerate element)".into(),
-    })?;
-    let theta_c = &minv * &gj;
-    let mut h = DVector::<f64>::zeros(np);
-    for p in &r.points {
-        let psi = DVector::from_column_slice(&p.psi);
-        let theta = psi.dot(&theta_c);
-        if not_positive(theta) {
-            return Err(NonlinearError::Inverted {
-                det_f: theta,
-                point: 0,
-            });
-        }
-        h += &psi * (law.volumetric(theta).first * p.dv);
-    }
-    Ok(&minv * &h)
+    Ok(dilatation_pressure(r, law, &m, &gj)?.1)
 }
 
 /// F and det F (the in-plane determinant for plane elements) at a reference point.
