@@ -342,3 +342,58 @@ fn mucosa_slides_on_the_teeth_without_penetrating() {
     }
     assert!(pen_free > 0.5, "the free mucosa penetrates {pen_free} mm");
 }
+
+/// A patient deck whose skin constants were changed (Pailler-Mattei et al.'s layered
+/// dermis 35 kPa over a hypodermis of 2 kPa): its nonlinear solve uses the deck's
+/// constants, so linear and nonlinear still agree at 1 mm, and both differ from the
+/// atlas's uniform skin.
+#[test]
+fn a_deck_with_other_skin_constants_solves_its_own_material_nonlinearly() {
+    use maxillo_fem::material::LinearElastic;
+    let atlas = Atlas::generate(&AtlasParams::default()).unwrap();
+    let mut deck = atlas.model.clone();
+    for (name, young) in [("DERMIS", 0.035), ("HYPODERMIS", 0.002)] {
+        let m = deck.materials.iter_mut().find(|m| m.name == name).unwrap();
+        m.elastic = Some(LinearElastic::Isotropic {
+            young,
+            poisson: 0.49,
+        });
+    }
+    let layered = SurgeryModel::of_patient(&atlas, deck, None).unwrap();
+    let uniform = SurgeryModel::of_patient(&atlas, atlas.model.clone(), None).unwrap();
+    let plan = Plan::advance(Segment::Mandible, 1.0);
+    let solve = |s: &SurgeryModel, d: Deformation| {
+        let motions = s.motions(&plan, "shortcut").unwrap();
+        s.predict(&motions, Kinematics::Exact, d).unwrap()
+    };
+    let nonlinear = Deformation::Nonlinear { increments: 4 };
+    let (lin, nl) = (
+        solve(&layered, Deformation::Linear),
+        solve(&layered, nonlinear),
+    );
+    let uniform_nl = solve(&uniform, nonlinear);
+    let mut apart: f64 = 0.0;
+    for ((a, b), c) in lin
+        .landmarks
+        .iter()
+        .zip(&nl.landmarks)
+        .zip(&uniform_nl.landmarks)
+    {
+        let d = norm([0, 1, 2].map(|k| a.displacement[k] - b.displacement[k]));
+        // within 10% and 0.01 mm (with the atlas's skin in the nonlinear solve
+        // instead, Li was 0.22 mm off for 0.73 mm)
+        assert!(
+            d <= 0.1 * norm(a.displacement) + 0.01,
+            "{}: linear and nonlinear differ by {d} mm",
+            a.name
+        );
+        apart = apart.max(norm(
+            [0, 1, 2].map(|k| b.displacement[k] - c.displacement[k]),
+        ));
+    }
+    println!("layered against uniform skin, nonlinear 1 mm: up to {apart:.3} mm apart");
+    assert!(
+        apart > 0.05,
+        "the skin constants changed nothing: {apart} mm"
+    );
+}

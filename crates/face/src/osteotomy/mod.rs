@@ -14,6 +14,7 @@ pub mod planner;
 pub mod predict;
 pub mod ratios;
 pub mod segments;
+mod twin;
 
 pub use landmarks::Landmarks;
 pub use plan::{Move, Pivot, Plan, PlanError, Segment};

@@ -123,6 +123,8 @@ pub struct SurgeryModel {
     pub sliding: bool,
     /// The fixed top nodes of the cap on the upper cut edge ([`super::boundary`]).
     pub cap_top: Vec<usize>,
+    /// Why `finite` is `None` for a patient deck ([`super::twin`]).
+    pub no_finite: Option<String>,
 }
 
 /// One landmark's motion.
@@ -217,6 +219,7 @@ impl SurgeryModel {
             released,
             sliding: false,
             cap_top,
+            no_finite: None,
             model,
             finite,
             landmarks,
@@ -239,8 +242,9 @@ impl SurgeryModel {
     }
 
     /// A patient model from Mesh-Matching of the generic `atlas` (same node and element
-    /// numbering): landmarks as [`Landmarks::of_patient`]; its finite-strain twin has the
-    /// atlas's finite-strain materials (with the generic fibre directions) on the
+    /// numbering): landmarks as [`Landmarks::of_patient`]; its finite-strain twin
+    /// ([`super::twin`]) has the atlas's finite-strain materials, or laws from the deck's
+    /// constants where it changed them (with the generic fibre directions), on the
     /// patient's nodes.
     ///
     /// # Errors
@@ -261,15 +265,22 @@ impl SurgeryModel {
             });
         }
         let landmarks = Landmarks::of_patient(atlas, &model, carried)?;
-        let mut finite = atlas.finite_strain_model().map_err(OsteotomyError::Atlas)?;
-        finite.mesh.coords = model.mesh.coords.clone();
-        finite.node_sets = model.node_sets.clone();
-        SurgeryModel::new(
+        let (finite, no_finite) = match super::twin::patient_twin(atlas, &model) {
+            Ok(mut finite) => {
+                finite.mesh.coords = model.mesh.coords.clone();
+                finite.node_sets = model.node_sets.clone();
+                (Some(finite), None)
+            }
+            Err(why) => (None, Some(why)),
+        };
+        let mut s = SurgeryModel::new(
             model,
-            Some(finite),
+            finite,
             landmarks,
             &super::mucosa::teeth_of_atlas(atlas),
-        )
+        )?;
+        s.no_finite = no_finite;
+        Ok(s)
     }
 
     /// The segments' rigid motions of a plan, pivots resolved on this model's landmarks.
@@ -539,7 +550,12 @@ impl SurgeryModel {
                     });
                 }
                 let model = self.finite.as_ref().ok_or_else(|| OsteotomyError::Model {
-                    what: "the model has no finite-strain materials for a nonlinear solve".into(),
+                    what: format!(
+                        "the model has no finite-strain materials for a nonlinear solve{}",
+                        self.no_finite
+                            .as_ref()
+                            .map_or(String::new(), |why| format!(": {why}"))
+                    ),
                 })?;
                 // large deformation has no ties: the released tissue moves with its bone
                 for (&a, &jaw) in self.segments.bone.iter().zip(&self.segments.jaw) {
