@@ -448,3 +448,66 @@ fn sliding_mucosa_stays_on_the_teeth() {
     ]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// `--nonlinear` on a deck read back (`face atlas`'s, whose elements come back grouped by
+/// type), with its skin constants edited: the large-deformation solve runs on the deck's
+/// constants and agrees with the linear one at 1 mm.
+#[test]
+fn nonlinear_on_an_edited_deck_uses_its_constants() {
+    let tmp = tempfile::tempdir().unwrap();
+    let atlas = tmp.path().join("atlas");
+    let o = maxillo(&["face", "atlas", "--out", p(&atlas)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let deck = std::fs::read_to_string(atlas.join("atlas.inp")).unwrap();
+    let (mut out, mut material) = (String::new(), String::new());
+    for line in deck.lines() {
+        if let Some(name) = line.strip_prefix("*MATERIAL, NAME=") {
+            material = name.to_string();
+        }
+        let edited = match (material.as_str(), line.starts_with('*')) {
+            ("DERMIS", false) => "0.035, 0.49",
+            ("HYPODERMIS", false) => "0.002, 0.49",
+            _ => line,
+        };
+        out.push_str(edited);
+        out.push('\n');
+        if line.starts_with('*') && !line.starts_with("*MATERIAL") && !line.starts_with("*ELASTIC")
+        {
+            material.clear();
+        }
+    }
+    assert!(
+        out.contains("0.002, 0.49"),
+        "no HYPODERMIS constants in the deck"
+    );
+    let model = tmp.path().join("layered.inp");
+    std::fs::write(&model, out).unwrap();
+    let (lin, nl) = (tmp.path().join("lin"), tmp.path().join("nl"));
+    for (dir, extra) in [
+        (&lin, vec![]),
+        (&nl, vec!["--nonlinear", "--increments", "4"]),
+    ] {
+        let mut args = vec![
+            "face",
+            "osteotomy",
+            "--model",
+            p(&model),
+            "--advance-mandible",
+            "1",
+            "--out",
+            p(dir),
+        ];
+        args.extend(extra);
+        let o = maxillo(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let (a, b) = (moves(&summary(&lin)), moves(&summary(&nl)));
+    for (name, u) in &a {
+        let d = (0..3)
+            .map(|k| (u[k] - b[name][k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let m = (0..3).map(|k| u[k] * u[k]).sum::<f64>().sqrt();
+        assert!(d <= 0.1 * m + 0.01, "{name}: {d} of {m}");
+    }
+}

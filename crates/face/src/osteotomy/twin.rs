@@ -14,6 +14,8 @@
 //! Anything else (another element's material than the atlas's, an anisotropic skin, an
 //! orthotropic muscle) has no twin: the reason is kept and a nonlinear solve names it.
 
+use std::collections::HashMap;
+
 use maxillo_fem::material::hyperelastic::{HyperelasticLaw, NeoHooke};
 use maxillo_fem::material::muscle::{MuscleParameters, TransverselyIsotropicMuscle};
 use maxillo_fem::material::{LinearElastic, Material};
@@ -27,12 +29,26 @@ pub(super) fn patient_twin(atlas: &Atlas, deck: &Model) -> Result<Model, String>
     let mut finite = atlas.finite_strain_model().map_err(|e| e.to_string())?;
     let generic = &atlas.model;
     let name_of = |m: &Model, e: usize| m.materials[m.sections[e].material].name.clone();
-    for e in 0..generic.mesh.elements.len() {
-        let (ours, theirs) = (name_of(deck, e), name_of(generic, e));
+    // a deck read back lists its elements by type: match them by label
+    let by_label: HashMap<u64, usize> = deck
+        .mesh
+        .elements
+        .iter()
+        .enumerate()
+        .map(|(i, el)| (el.label, i))
+        .collect();
+    for (e, el) in generic.mesh.elements.iter().enumerate() {
+        let Some(&d) = by_label.get(&el.label) else {
+            return Err(format!(
+                "element {} of the atlas is not in the deck",
+                el.label
+            ));
+        };
+        let (ours, theirs) = (name_of(deck, d), name_of(generic, e));
         if !ours.eq_ignore_ascii_case(&theirs) {
             return Err(format!(
                 "element {} has material {ours} in the deck and {theirs} in the atlas, whose finite-strain laws follow the atlas's element materials",
-                deck.mesh.elements[e].label
+                el.label
             ));
         }
     }
@@ -200,6 +216,9 @@ mod tests {
         let mut deck = a.model.clone();
         let e = a.model.element_sets["DERMIS"][0];
         deck.sections[e].material = 1;
+        deck.mesh.elements.reverse();
+        deck.sections.reverse();
+        let e = deck.mesh.elements.len() - 1 - e;
         let why = patient_twin(&a, &deck).unwrap_err();
         assert!(
             why.contains(&format!("element {}", deck.mesh.elements[e].label)),
