@@ -343,14 +343,8 @@ fn mucosa_slides_on_the_teeth_without_penetrating() {
     assert!(pen_free > 0.5, "the free mucosa penetrates {pen_free} mm");
 }
 
-/// A patient deck whose skin constants were changed (Pailler-Mattei et al.'s layered
-/// dermis 35 kPa over a hypodermis of 2 kPa): its nonlinear solve uses the deck's
-/// constants, so linear and nonlinear still agree at 1 mm, and both differ from the
-/// atlas's uniform skin.
-#[test]
-fn a_deck_with_other_skin_constants_solves_its_own_material_nonlinearly() {
+fn layered_atlas_deck(atlas: &Atlas) -> maxillo_fem::model::Model {
     use maxillo_fem::material::LinearElastic;
-    let atlas = Atlas::generate(&AtlasParams::default()).unwrap();
     let mut deck = atlas.model.clone();
     for (name, young) in [("DERMIS", 0.035), ("HYPODERMIS", 0.002)] {
         let m = deck.materials.iter_mut().find(|m| m.name == name).unwrap();
@@ -359,7 +353,41 @@ fn a_deck_with_other_skin_constants_solves_its_own_material_nonlinearly() {
             poisson: 0.49,
         });
     }
-    let layered = SurgeryModel::of_patient(&atlas, deck, None).unwrap();
+    deck
+}
+
+/// With a soft hypodermis the lower lip's mucosa, pushed by the advanced mandible, is
+/// driven into the concave corner where the moved bone surface meets the fixed one: held
+/// on one facet it slides into the other, so the contact holds it on both (it alternated
+/// between them for 200 iterations, 0.26 mm deep, before).
+#[test]
+fn sliding_settles_in_the_concave_corners_of_the_bone() {
+    let atlas = Atlas::generate(&AtlasParams::default()).unwrap();
+    let mut s = SurgeryModel::of_patient(&atlas, layered_atlas_deck(&atlas), None).unwrap();
+    s.sliding = true;
+    let p = run(&s, "[[move]]\nsegment = \"mandible\"\nadvance = 5.0\n");
+    println!(
+        "{} contact iterations, deepest {:.4} mm",
+        p.solve.contact_iterations,
+        p.solve.max_penetration_mm.unwrap()
+    );
+    let deepest = p.solve.max_penetration_mm.unwrap();
+    assert!(deepest <= 0.05, "{deepest}");
+    assert!(
+        p.solve.contact_iterations <= 20,
+        "{}",
+        p.solve.contact_iterations
+    );
+}
+
+/// A patient deck whose skin constants were changed (Pailler-Mattei et al.'s layered
+/// dermis 35 kPa over a hypodermis of 2 kPa): its nonlinear solve uses the deck's
+/// constants, so linear and nonlinear still agree at 1 mm, and both differ from the
+/// atlas's uniform skin.
+#[test]
+fn a_deck_with_other_skin_constants_solves_its_own_material_nonlinearly() {
+    let atlas = Atlas::generate(&AtlasParams::default()).unwrap();
+    let layered = SurgeryModel::of_patient(&atlas, layered_atlas_deck(&atlas), None).unwrap();
     let uniform = SurgeryModel::of_patient(&atlas, atlas.model.clone(), None).unwrap();
     let plan = Plan::advance(Segment::Mandible, 1.0);
     let solve = |s: &SurgeryModel, d: Deformation| {

@@ -13,6 +13,13 @@
 //! tolerance of their surface (which may flip between touching and not without changing
 //! the answer beyond it).
 //!
+//! In a concave corner of the obstacle one plane is not enough: held on one facet, a node
+//! slides into the other, and its closest point then alternates between the two without
+//! any multiplier settling. A node whose closest point comes back to the facet it left
+//! is held on the plane it is on as well (at most two such planes, each with its own
+//! multiplier, dropped when it stops pushing); its normal force is then the length of
+//! the planes' summed forces.
+//!
 //! Bilateral frictionless ties ([`Tie`]) keep a node on a plane (`n . (x - c) = 0`): free
 //! along it, held across it, by a penalty `k_tie n n^T` without a multiplier, so a tie is
 //! linear in the plane's position and a solve with ties alone is one linear solve
@@ -271,37 +278,32 @@ pub fn solve_static_contact_tied(
             &mut rhs0,
         );
     }
-    let ns = slaves.len();
-    let mut lambda = vec![0.0; ns];
-    let mut active = vec![false; ns];
-    let mut frame: Vec<Option<([f64; 3], [f64; 3])>> = slaves
+    let mut state: Vec<SlaveState> = slaves
         .iter()
-        .map(|&a| obstacle.closest(coords[a]))
+        .map(|&a| SlaveState::new(obstacle.closest(coords[a])))
         .collect();
-    let mut gap = vec![f64::INFINITY; ns];
     // the first solve is without contact: it decides where contact starts
     for it in 1..=options.max_iterations {
         let mut values = k_values.clone();
         let mut rhs = rhs0.clone();
-        for i in 0..ns {
-            let (true, Some((c, nv))) = (active[i], frame[i]) else {
-                continue;
-            };
-            let tie = Tie {
-                node: slaves[i],
-                point: c,
-                normal: nv,
-            };
-            add_plane(
-                &dofs,
-                solver.pattern(),
-                coords,
-                &tie,
-                penalty,
-                lambda[i],
-                Some(&mut values),
-                &mut rhs,
-            );
+        for (&node, st) in slaves.iter().zip(&state) {
+            for (plane, lambda) in st.planes() {
+                let tie = Tie {
+                    node,
+                    point: plane.point,
+                    normal: plane.normal,
+                };
+                add_plane(
+                    &dofs,
+                    solver.pattern(),
+                    coords,
+                    &tie,
+                    penalty,
+                    lambda,
+                    Some(&mut values),
+                    &mut rhs,
+                );
+            }
         }
         solver
             .factor(&values)
@@ -315,16 +317,18 @@ pub fn solve_static_contact_tied(
             obstacle,
             penalty,
             options.tolerance,
-            (&mut lambda, &mut active),
-            (&mut frame, &mut gap),
+            &mut state,
         );
         if changed == 0 && deepest <= options.tolerance {
             solver.release();
             return Ok(ContactSolution {
                 u,
-                force: lambda,
-                active,
-                gap,
+                force: state.iter().map(SlaveState::force).collect(),
+                active: state
+                    .iter()
+                    .map(|st| st.active || !st.held.is_empty())
+                    .collect(),
+                gap: state.iter().map(|st| st.gap).collect(),
                 max_penetration: deepest.max(0.0),
                 iterations: it,
                 penalty,
@@ -431,9 +435,94 @@ fn prepare(
     })
 }
 
+/// One plane a slave node is held on beside its closest one (a concave corner of the
+/// obstacle), with its multiplier.
+#[derive(Debug, Clone, Copy)]
+struct Held {
+    plane: Plane,
+    lambda: f64,
+}
+
+/// A slave node's contact state: its closest point and normal (`frame`), whether it is
+/// held there and with what multiplier, and the planes it is also held on.
+#[derive(Debug, Clone)]
+struct SlaveState {
+    frame: Option<Plane>,
+    lambda: f64,
+    active: bool,
+    gap: f64,
+    /// The normal of the frame before `frame`: a node whose closest point comes back to
+    /// it alternates between two facets of a concave corner.
+    before: Option<[f64; 3]>,
+    held: Vec<Held>,
+}
+
+/// Normals this close (cosine) are one plane's.
+const SAME_NORMAL: f64 = 1.0 - 1e-9;
+
+/// At most this many planes hold one node beside its closest one (a corner of three
+/// facets).
+const MAX_HELD: usize = 2;
+
+fn same_normal(a: [f64; 3], b: [f64; 3]) -> bool {
+    (0..3).map(|k| a[k] * b[k]).sum::<f64>() > SAME_NORMAL
+}
+
+impl SlaveState {
+    fn new(frame: Option<([f64; 3], [f64; 3])>) -> SlaveState {
+        SlaveState {
+            frame: frame.map(|(point, normal)| Plane { point, normal }),
+            lambda: 0.0,
+            active: false,
+            gap: f64::INFINITY,
+            before: None,
+            held: Vec::new(),
+        }
+    }
+
+    /// The planes the node is held on, with their multipliers.
+    fn planes(&self) -> impl Iterator<Item = (Plane, f64)> + '_ {
+        let closest = self.frame.filter(|_| self.active).map(|f| (f, self.lambda));
+        closest
+            .into_iter()
+            .chain(self.held.iter().map(|h| (h.plane, h.lambda)))
+    }
+
+    /// The magnitude of the normal force on the node.
+    fn force(&self) -> f64 {
+        let mut f = [0.0; 3];
+        for (plane, lambda) in self.planes() {
+            for k in 0..3 {
+                f[k] += lambda * plane.normal[k];
+            }
+        }
+        (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt()
+    }
+}
+
+fn plane_gap(x: [f64; 3], f: &Plane) -> f64 {
+    (0..3).map(|k| f.normal[k] * (x[k] - f.point[k])).sum()
+}
+
+/// One multiplier update on one plane: the new multiplier and whether the node stays
+/// (or comes) in contact there.
+fn uzawa(lambda: f64, active: bool, g: f64, penalty: f64) -> (f64, bool) {
+    let p = lambda - penalty * g;
+    let now = if active { p > 0.0 } else { g < 0.0 };
+    // a node that comes into contact starts with no multiplier: the penalty alone
+    // pushes it out in the next solve
+    (if now && active { p.max(0.0) } else { 0.0 }, now)
+}
+
 /// One augmented-Lagrangian update after a solve: each slave node's gap to its closest
-/// surface point, whether it is in contact and its multiplier; returns how many nodes
-/// changed state beyond `tolerance`, the deepest penetration and its node.
+/// surface point, whether it is in contact and its multiplier, and the planes of a
+/// concave corner it is held on; returns how many nodes changed state beyond
+/// `tolerance`, the deepest penetration and its node.
+///
+/// A node in a concave corner, held on one facet, penetrates the other; held on that
+/// one, the first: its closest point alternates between the two and no multiplier
+/// settles. When the closest point comes back to the facet it left, the node keeps the
+/// plane it is on as well (with its multiplier) for as long as that plane pushes.
 fn update_active_set(
     slaves: &[usize],
     coords: &[[f64; 3]],
@@ -441,41 +530,63 @@ fn update_active_set(
     obstacle: &dyn Obstacle,
     penalty: f64,
     tolerance: f64,
-    state: (&mut [f64], &mut [bool]),
-    surface: (&mut [Option<([f64; 3], [f64; 3])>], &mut [f64]),
+    state: &mut [SlaveState],
 ) -> (usize, f64, usize) {
-    let (lambda, active) = state;
-    let (frame, gap) = surface;
-    let ns = slaves.len();
-    let gap_of = |x: [f64; 3], f: &([f64; 3], [f64; 3])| -> f64 {
-        (0..3).map(|k| f.1[k] * (x[k] - f.0[k])).sum()
-    };
     let mut changed = 0usize;
     let mut deepest: f64 = 0.0;
     let mut deepest_node = slaves.first().copied().unwrap_or(0);
-    for i in 0..ns {
-        let a = slaves[i];
+    for (&a, st) in slaves.iter().zip(state.iter_mut()) {
         let x = [0, 1, 2].map(|k| coords[a][k] + u[3 * a + k]);
-        let g = frame[i].map_or(f64::INFINITY, |f| gap_of(x, &f));
-        let p = lambda[i] - penalty * g;
-        let now = if active[i] { p > 0.0 } else { g < 0.0 };
+        let g = st.frame.map_or(f64::INFINITY, |f| plane_gap(x, &f));
+        let (lambda, now) = uzawa(st.lambda, st.active, g, penalty);
         // a change counts when the node is off its surface by more than the
         // tolerance: one touching within it may flip without changing the answer
-        if now != active[i] && g.abs() > tolerance {
+        if now != st.active && g.abs() > tolerance {
             changed += 1;
         }
-        // a node that comes into contact starts with no multiplier: the penalty
-        // alone pushes it out in the next solve
-        lambda[i] = if now && active[i] { p.max(0.0) } else { 0.0 };
-        active[i] = now;
-        if let Some(f) = obstacle.closest(x) {
-            frame[i] = Some(f);
-            gap[i] = gap_of(x, &f);
-        } else {
-            gap[i] = g;
+        (st.lambda, st.active) = (lambda, now);
+        st.held.retain_mut(|h| {
+            let gh = plane_gap(x, &h.plane);
+            let (lambda, now) = uzawa(h.lambda, true, gh, penalty);
+            if !now && gh.abs() > tolerance {
+                changed += 1;
+            }
+            h.lambda = lambda;
+            now
+        });
+        match obstacle.closest(x) {
+            Some((point, normal)) => {
+                let next = Plane { point, normal };
+                if let Some(f) = st.frame.filter(|f| !same_normal(f.normal, normal)) {
+                    let was = st.active.then_some(Held {
+                        plane: f,
+                        lambda: st.lambda,
+                    });
+                    let held = st
+                        .held
+                        .iter()
+                        .position(|h| same_normal(h.plane.normal, normal));
+                    let back = st.before.is_some_and(|b| same_normal(b, normal));
+                    if let Some(k) = held {
+                        // back to a plane it is held on: that one is the closest again
+                        let h = st.held.remove(k);
+                        st.held.extend(was);
+                        (st.lambda, st.active) = (h.lambda, true);
+                    } else if let (true, Some(was)) = (back, was) {
+                        if st.held.len() < MAX_HELD {
+                            st.held.push(was);
+                            st.lambda = 0.0;
+                        }
+                    }
+                    st.before = Some(f.normal);
+                }
+                st.frame = Some(next);
+                st.gap = plane_gap(x, &next);
+            }
+            None => st.gap = g,
         }
-        if -gap[i] > deepest {
-            deepest = -gap[i];
+        if -st.gap > deepest {
+            deepest = -st.gap;
             deepest_node = a;
         }
     }

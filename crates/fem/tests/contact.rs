@@ -127,3 +127,62 @@ fn lifted_block_leaves_the_plane() {
     assert!(s.force.iter().all(|&f| f == 0.0));
     assert!(s.gap.iter().all(|&g| g > 0.0));
 }
+
+/// A groove along y: two walls rising from the crease at `x = CREASE` with slope
+/// `SLOPE`, the crease `DEPTH` below the block's bottom.
+struct Groove;
+
+const CREASE: f64 = 5.4;
+const SLOPE: f64 = 1.0;
+const DEPTH: f64 = 0.25;
+
+impl Groove {
+    fn height(x: f64) -> f64 {
+        SLOPE * (x - CREASE).abs() - DEPTH
+    }
+}
+
+impl maxillo_fem::contact::Obstacle for Groove {
+    fn closest(&self, x: [f64; 3]) -> Option<([f64; 3], [f64; 3])> {
+        // each wall is a half-plane ending at the crease line
+        let len = (1.0 + SLOPE * SLOPE).sqrt();
+        let mut best: Option<(f64, [f64; 3], [f64; 3])> = None;
+        for side in [-1.0, 1.0] {
+            let n = [-side * SLOPE / len, 0.0, 1.0 / len];
+            let o = [CREASE, 0.0, -DEPTH];
+            let g: f64 = (0..3).map(|k| n[k] * (x[k] - o[k])).sum();
+            let mut c = [0, 1, 2].map(|k| x[k] - g * n[k]);
+            if side * (c[0] - CREASE) < 0.0 {
+                c = [CREASE, x[1], -DEPTH];
+            }
+            let d: f64 = (0..3).map(|k| (x[k] - c[k]).powi(2)).sum();
+            if best.is_none_or(|b| d < b.0) {
+                best = Some((d, c, n));
+            }
+        }
+        best.map(|(_, c, n)| (c, n))
+    }
+}
+
+/// Pressed into a groove and pushed sideways: no node enters either wall.
+#[test]
+fn pressed_into_a_groove_no_node_enters_a_wall() {
+    let m = block();
+    let (step, bottom) = top_moved(&m, 1.0, -0.6);
+    let opts = ContactOptions {
+        tolerance: 1e-4,
+        ..ContactOptions::default()
+    };
+    let s = solve_static_contact(&m, &step, &bottom, &Groove, &opts).unwrap();
+    assert!(s.max_penetration <= 1e-4, "{}", s.max_penetration);
+    for &a in &bottom {
+        let x = [0, 1, 2].map(|k| m.mesh.coords[a][k] + s.u[3 * a + k]);
+        let inside = Groove::height(x[0]) - x[2];
+        assert!(
+            inside <= 1e-4,
+            "node {a} {inside} inside a wall at x = {}",
+            x[0]
+        );
+    }
+    println!("{} iterations", s.iterations);
+}

@@ -20,7 +20,10 @@
 //!   follows its curvature instead of its tangent plane), instead of the mucosa being free
 //!   to pass into them.
 
+use std::collections::HashMap;
+
 use maxillo_fem::contact::{Obstacle, Tie};
+use maxillo_geometry::{Feature, SurfaceDistance, TriMesh};
 
 use maxillo_fem::model::Model;
 
@@ -126,16 +129,29 @@ impl BoneSurface {
                 at[a] = [0, 1, 2].map(|k| coords[a][k] + d[k]);
             }
         }
-        let mut tris = Vec::with_capacity(self.triangles.len());
-        let mut normals = Vec::with_capacity(self.triangles.len());
+        // the surface's nodes numbered compactly; degenerate triangles left out
+        let mut index: HashMap<usize, u32> = HashMap::new();
+        let mut vertices = Vec::new();
+        let mut triangles = Vec::with_capacity(self.triangles.len());
         for t in &self.triangles {
             let p = t.map(|i| at[i]);
-            if let Some(n) = unit(cross(sub(p[1], p[0]), sub(p[2], p[0]))) {
-                tris.push(p);
-                normals.push(n);
+            if unit(cross(sub(p[1], p[0]), sub(p[2], p[0]))).is_none() {
+                continue;
             }
+            triangles.push(t.map(|i| {
+                *index.entry(i).or_insert_with(|| {
+                    vertices.push(at[i]);
+                    (vertices.len() - 1) as u32
+                })
+            }));
         }
-        MovedSurface { tris, normals }
+        let mesh = TriMesh {
+            vertices,
+            triangles,
+        };
+        MovedSurface {
+            distance: SurfaceDistance::new(&mesh).ok(),
+        }
     }
 
     /// The outward unit normal at node `a` at rest (area-weighted over its triangles).
@@ -188,54 +204,16 @@ impl BoneSurface {
     }
 }
 
-/// The bone and teeth surface after the motions: triangles and their outward normals.
-#[derive(Debug, Clone, PartialEq)]
+/// The bone and teeth surface after the motions, with its closest-point queries.
+#[derive(Debug, Clone)]
 pub struct MovedSurface {
-    pub tris: Vec<[[f64; 3]; 3]>,
-    pub normals: Vec<[f64; 3]>,
-}
-
-/// The closest point of triangle `t` to `p` (Ericson, Real-Time Collision Detection 5.1.5).
-fn closest_on_triangle(p: [f64; 3], t: &[[f64; 3]; 3]) -> [f64; 3] {
-    let [a, b, c] = *t;
-    let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
-    let (d1, d2) = (dot(ab, ap), dot(ac, ap));
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return a;
-    }
-    let bp = sub(p, b);
-    let (d3, d4) = (dot(ab, bp), dot(ac, bp));
-    if d3 >= 0.0 && d4 <= d3 {
-        return b;
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        let v = d1 / (d1 - d3);
-        return [0, 1, 2].map(|k| a[k] + v * ab[k]);
-    }
-    let cp = sub(p, c);
-    let (d5, d6) = (dot(ab, cp), dot(ac, cp));
-    if d6 >= 0.0 && d5 <= d6 {
-        return c;
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        let w = d2 / (d2 - d6);
-        return [0, 1, 2].map(|k| a[k] + w * ac[k]);
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return [0, 1, 2].map(|k| b[k] + w * (c[k] - b[k]));
-    }
-    let denom = 1.0 / (va + vb + vc);
-    let (v, w) = (vb * denom, vc * denom);
-    [0, 1, 2].map(|k| a[k] + ab[k] * v + ac[k] * w)
+    /// `None` when no triangle is left.
+    distance: Option<SurfaceDistance>,
 }
 
 impl MovedSurface {
-    /// The signed distance of `x` along the nearest triangle's normal (negative: inside
-    /// the bone or teeth), `None` out of reach or beyond the surface's edge.
+    /// The signed distance of `x` to the surface (negative: inside the bone or teeth),
+    /// `None` out of reach or beyond the surface's edge.
     pub fn gap(&self, x: [f64; 3]) -> Option<f64> {
         let (c, n) = self.closest(x)?;
         let g = dot(n, sub(x, c));
@@ -244,26 +222,25 @@ impl MovedSurface {
 }
 
 impl Obstacle for MovedSurface {
+    /// The closest point and the contact normal there: the face's normal inside a
+    /// triangle; at an edge or a vertex the direction from the point to `x`, outward or
+    /// inward as the feature's angle-weighted pseudo-normal says (Baerentzen and Aanaes
+    /// 2005), so the gap is the signed distance to the surface itself and not to the
+    /// plane of whichever triangle the edge was found on; on the surface's border, the
+    /// border feature's pseudo-normal.
     fn closest(&self, x: [f64; 3]) -> Option<([f64; 3], [f64; 3])> {
-        let mut best: Option<(f64, usize, [f64; 3])> = None;
-        for (i, t) in self.tris.iter().enumerate() {
-            // cheap reject: the triangle's bounding box farther than the best so far
-            let far = (0..3).any(|k| {
-                let lo = t[0][k].min(t[1][k]).min(t[2][k]);
-                let hi = t[0][k].max(t[1][k]).max(t[2][k]);
-                x[k] < lo - REACH || x[k] > hi + REACH
-            });
-            if far {
-                continue;
-            }
-            let c = closest_on_triangle(x, t);
-            let d = dot(sub(x, c), sub(x, c));
-            if best.is_none_or(|b| d < b.0) {
-                best = Some((d, i, c));
-            }
-        }
-        let (d, i, c) = best?;
-        (d.sqrt() <= REACH).then_some((c, self.normals[i]))
+        let surface = self.distance.as_ref()?;
+        let c = surface.closest_within(x, REACH)?;
+        let v = sub(x, c.point);
+        let normal = match (c.feature, unit(v)) {
+            (Feature::Face, _) | (_, None) => c.normal,
+            // on the patch's border the point may lie beside the surface, not above it:
+            // the feature's plane
+            _ if surface.on_boundary(&c) => c.normal,
+            (_, Some(d)) if dot(d, c.normal) < 0.0 => d.map(|k| -k),
+            (_, Some(d)) => d,
+        };
+        Some((c.point, normal))
     }
 }
 
