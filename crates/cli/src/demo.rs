@@ -160,6 +160,7 @@ pub fn run(args: &Args) -> Result<()> {
         response: None,
         sliding: false,
         increments: 10,
+        tissue: None,
     })?;
     eprintln!("maxillo demo: face atlas and the zygomaticus major at 1 N");
     let face = crate::face::demo(&args.out)?;

@@ -21,9 +21,10 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use maxillo_face::atlas::{Atlas, AtlasParams};
 use maxillo_face::osteotomy::{Deformation, Kinematics, Move, Plan, Segment, SurgeryModel};
+use maxillo_face::tissue::Skin;
 use serde_json::Value;
 
 use crate::output;
@@ -65,6 +66,27 @@ pub struct Args {
     /// Equal increments of the bone motion for --nonlinear, 1 ..= 1000.
     #[arg(long, default_value_t = 10, requires = "nonlinear")]
     pub increments: usize,
+    /// Replace the model's passive skin constants: paper (15 kPa in both layers) or
+    /// layered (dermis 35 kPa over hypodermis 2 kPa, Pailler-Mattei et al. 2008). Without
+    /// it: the model's own (the atlas's are the paper's).
+    #[arg(long, value_enum, conflicts_with = "response")]
+    pub tissue: Option<Tissue>,
+}
+
+/// The passive skin's constants (`--tissue`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Tissue {
+    Paper,
+    Layered,
+}
+
+impl From<Tissue> for Skin {
+    fn from(t: Tissue) -> Skin {
+        match t {
+            Tissue::Paper => Skin::Paper,
+            Tissue::Layered => Skin::Layered,
+        }
+    }
 }
 
 /// The checked inputs.
@@ -181,15 +203,27 @@ fn carried_landmarks(deck: &Path) -> Result<Option<BTreeMap<String, [f64; 3]>>> 
 
 /// The model operated on: the generic atlas, or a `face match` deck with the atlas it
 /// was matched from; its name; whether soft landmarks came from `landmarks.json`.
-pub(crate) fn load_model(path: Option<&Path>) -> Result<(Atlas, SurgeryModel, String, bool)> {
-    let atlas = Atlas::generate(&AtlasParams::default())?;
+/// `skin`: constants replacing the model's own.
+pub(crate) fn load_model(
+    path: Option<&Path>,
+    skin: Option<Skin>,
+) -> Result<(Atlas, SurgeryModel, String, bool)> {
+    let mut atlas = Atlas::generate(&AtlasParams::default())?;
     match path {
         None => {
+            if let Some(skin) = skin {
+                skin.apply(&mut atlas.model)
+                    .map_err(|e| anyhow!("the atlas: {e}"))?;
+            }
             let s = SurgeryModel::of_atlas(&atlas)?;
             Ok((atlas, s, "the generic atlas".to_string(), false))
         }
         Some(path) => {
-            let deck = maxillo_io::deck::read(path)?;
+            let mut deck = maxillo_io::deck::read(path)?;
+            if let Some(skin) = skin {
+                skin.apply(&mut deck.model)
+                    .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+            }
             let carried = carried_landmarks(path)?;
             let s = SurgeryModel::of_patient(&atlas, deck.model, carried.as_ref())
                 .with_context(|| format!("{}", path.display()))?;
@@ -202,7 +236,8 @@ pub(crate) fn load_model(path: Option<&Path>) -> Result<(Atlas, SurgeryModel, St
 pub fn run(a: &Args) -> Result<Value> {
     let cfg = config(a)?;
     let t = Instant::now();
-    let (atlas, mut surgery, model_name, carried) = load_model(cfg.model.as_deref())?;
+    let (atlas, mut surgery, model_name, carried) =
+        load_model(cfg.model.as_deref(), a.tissue.map(Skin::from))?;
     surgery.sliding = a.sliding;
     let motions = surgery.motions(&cfg.plan, &cfg.plan_source)?;
     let t_model = t.elapsed().as_secs_f64();
@@ -247,6 +282,7 @@ pub fn run(a: &Args) -> Result<Value> {
         nodes: surgery.model.mesh.coords.len(),
         elements: surgery.model.mesh.elements.len(),
         solver: p.solve.clone(),
+        tissue: summary::tissue(&surgery.model, a.tissue.map(Skin::from)),
         warnings,
         outputs: written.outputs,
         time_s: Times {

@@ -48,7 +48,7 @@ pub fn run(a: &Args) -> Result<Value> {
         }
     }
     let t = Instant::now();
-    let (_, s, name, _) = crate::osteotomy::load_model(a.model.as_deref())?;
+    let (_, s, name, _) = crate::osteotomy::load_model(a.model.as_deref(), None)?;
     let t_model = t.elapsed().as_secs_f64();
     let planner = Planner::build(&s)?;
     output::ensure_dir(&a.out)?;

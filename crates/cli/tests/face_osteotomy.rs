@@ -389,6 +389,45 @@ fn phantom_patients_from_face_match() {
                 assert!(pen <= 0.1, "{name}: sliding, penetration {pen} mm");
             }
         }
+        // the layered skin with sliding mucosa: the mandibular ratios in their ranges
+        // without soft tissue in the bone or teeth; the Le Fort I measured
+        for segment in ["mandible", "maxilla"] {
+            let out = dir.join(format!("layered_{segment}"));
+            let flag = format!("--advance-{segment}");
+            let o = maxillo(&[
+                "face",
+                "osteotomy",
+                "--model",
+                p(&model),
+                &flag,
+                "5",
+                "--sliding",
+                "--tissue",
+                "layered",
+                "--out",
+                p(&out),
+            ]);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let (s, l) = (summary(&out), landmarks(&out));
+            assert_eq!(s["tissue"]["hypodermis_young_kpa"], 2.0);
+            let pen = s["solver"]["max_penetration_mm"].as_f64().unwrap();
+            println!(
+                "{name}: layered, sliding, {segment} 5 mm: ratios {} Sn {:.2} Ls {:.2} Pg' {:.2} mm, penetration {pen:.3} mm",
+                s["ratios"], l["Sn"][6], l["Ls"][6], l["Pg'"][6]
+            );
+            assert!(pen <= 0.1, "{name}: layered, penetration {pen} mm");
+            if segment == "mandible" {
+                for (ratio, lo, hi) in [
+                    ("Pg'/Pg", 0.8, 1.33),
+                    ("B'/B", 0.8, 1.1),
+                    ("Li/LI", 0.4, 0.9),
+                ] {
+                    let r = s["ratios"][ratio].as_f64().unwrap();
+                    assert!((lo..=hi).contains(&r), "{name}: layered {ratio} = {r}");
+                }
+                assert!(l["Sn"][6] <= 0.5 && l["Ls"][6] <= 1.5);
+            }
+        }
     }
 }
 

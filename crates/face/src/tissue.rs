@@ -37,3 +37,62 @@ pub fn linear_muscle(material: &str, activation: f64) -> Result<LinearMuscle, Ma
 pub fn muscle_parameters() -> MuscleParameters {
     MuscleParameters::from_moduli(MUSCLE_E_REST, MUSCLE_E_MAX, MUSCLE_POISSON)
 }
+
+/// The passive skin's constants in the face's two layers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Skin {
+    /// The paper's: [`SKIN_YOUNG`] in both layers.
+    #[default]
+    Paper,
+    /// Pailler-Mattei et al.'s in-vivo indentation moduli (Med. Eng. Phys. 30, 2008):
+    /// dermis [`LAYERED_DERMIS_YOUNG`] over hypodermis [`LAYERED_HYPODERMIS_YOUNG`].
+    Layered,
+}
+
+/// Dermis Young's modulus of [`Skin::Layered`], MPa (35 kPa).
+pub const LAYERED_DERMIS_YOUNG: f64 = 0.035;
+/// Hypodermis Young's modulus of [`Skin::Layered`], MPa (2 kPa).
+pub const LAYERED_HYPODERMIS_YOUNG: f64 = 0.002;
+
+impl Skin {
+    /// Young's moduli (MPa) of the dermis and the hypodermis; Poisson's ratio is
+    /// [`SKIN_POISSON`] in both.
+    pub fn moduli(self) -> (f64, f64) {
+        match self {
+            Skin::Paper => (SKIN_YOUNG, SKIN_YOUNG),
+            Skin::Layered => (LAYERED_DERMIS_YOUNG, LAYERED_HYPODERMIS_YOUNG),
+        }
+    }
+
+    /// Where the constants come from.
+    pub fn source(self) -> &'static str {
+        match self {
+            Skin::Paper => "the paper (Fung's measurements): 15 kPa in both layers",
+            Skin::Layered => {
+                "Pailler-Mattei, Bec and Zahouani, in vivo indentation of human skin, Med. Eng. Phys. 30 (2008): dermis 35 kPa, hypodermis 2 kPa"
+            }
+        }
+    }
+
+    /// Gives the `DERMIS` and `HYPODERMIS` materials of `model` these constants
+    /// (isotropic, [`SKIN_POISSON`]).
+    ///
+    /// # Errors
+    /// The name of a layer material the model lacks.
+    pub fn apply(self, model: &mut maxillo_fem::model::Model) -> Result<(), String> {
+        let (dermis, hypodermis) = self.moduli();
+        for (name, young) in [("DERMIS", dermis), ("HYPODERMIS", hypodermis)] {
+            let m = model
+                .materials
+                .iter_mut()
+                .find(|m| m.name.eq_ignore_ascii_case(name))
+                .ok_or_else(|| format!("the model has no material {name}"))?;
+            m.elastic = Some(maxillo_fem::material::LinearElastic::Isotropic {
+                young,
+                poisson: SKIN_POISSON,
+            });
+        }
+        Ok(())
+    }
+}

@@ -344,15 +344,10 @@ fn mucosa_slides_on_the_teeth_without_penetrating() {
 }
 
 fn layered_atlas_deck(atlas: &Atlas) -> maxillo_fem::model::Model {
-    use maxillo_fem::material::LinearElastic;
     let mut deck = atlas.model.clone();
-    for (name, young) in [("DERMIS", 0.035), ("HYPODERMIS", 0.002)] {
-        let m = deck.materials.iter_mut().find(|m| m.name == name).unwrap();
-        m.elastic = Some(LinearElastic::Isotropic {
-            young,
-            poisson: 0.49,
-        });
-    }
+    maxillo_face::tissue::Skin::Layered
+        .apply(&mut deck)
+        .unwrap();
     deck
 }
 
@@ -373,6 +368,15 @@ fn sliding_settles_in_the_concave_corners_of_the_bone() {
     );
     let deepest = p.solve.max_penetration_mm.unwrap();
     assert!(deepest <= 0.05, "{deepest}");
+    // and the mandibular ratios are in their ranges
+    for (name, lo, hi) in [
+        ("Pg'/Pg", 0.8, 1.33),
+        ("B'/B", 0.8, 1.1),
+        ("Li/LI", 0.4, 0.9),
+    ] {
+        let r = ratio(&p, name);
+        assert!((lo..=hi).contains(&r), "{name} = {r}");
+    }
     assert!(
         p.solve.contact_iterations <= 20,
         "{}",

@@ -5,6 +5,9 @@ use std::collections::BTreeMap;
 use maxillo_face::osteotomy::predict::SolveRecord;
 use maxillo_face::osteotomy::segments::Cuts;
 use maxillo_face::osteotomy::{Deformation, Prediction, Segment, SurgeryModel};
+use maxillo_face::tissue::Skin;
+use maxillo_fem::material::LinearElastic;
+use maxillo_fem::model::Model;
 use serde::Serialize;
 
 /// One segment's motion, mm and degrees.
@@ -70,9 +73,39 @@ pub struct Summary {
     pub nodes: usize,
     pub elements: usize,
     pub solver: SolveRecord,
+    pub tissue: TissueOut,
     pub warnings: Vec<String>,
     pub outputs: Vec<String>,
     pub time_s: Times,
+}
+
+/// The passive skin's constants solved with.
+#[derive(Debug, Serialize)]
+pub struct TissueOut {
+    /// Young's moduli of the `DERMIS` and `HYPODERMIS` materials, kPa (`None`: not
+    /// isotropic, or no such material).
+    pub dermis_young_kpa: Option<f64>,
+    pub hypodermis_young_kpa: Option<f64>,
+    pub source: String,
+}
+
+/// The skin constants of `model`, set by `skin` (`--tissue`) or its own.
+pub fn tissue(model: &Model, skin: Option<Skin>) -> TissueOut {
+    let young = |name: &str| {
+        model
+            .materials
+            .iter()
+            .find(|m| m.name.eq_ignore_ascii_case(name))
+            .and_then(|m| match m.elastic {
+                Some(LinearElastic::Isotropic { young, .. }) => Some(young * 1e3),
+                _ => None,
+            })
+    };
+    TissueOut {
+        dermis_young_kpa: young("DERMIS"),
+        hypodermis_young_kpa: young("HYPODERMIS"),
+        source: skin.map_or("the model's own".to_string(), |s| s.source().to_string()),
+    }
 }
 
 /// The warnings of a prediction: ratios outside their ranges, large moves solved linearly,

@@ -104,7 +104,7 @@ fn load(model: Option<&Path>) -> Result<Loaded> {
         Source::Planner { dir, deck } => (deck, Some(dir)),
         Source::Patient(deck) => (Some(deck), None),
     };
-    let (atlas, surgery, name, _) = crate::osteotomy::load_model(deck.as_deref())?;
+    let (atlas, surgery, name, _) = crate::osteotomy::load_model(deck.as_deref(), None)?;
     let (planner, responses_from) = match &dir {
         Some(dir) => (
             crate::planner::load(dir, &surgery)?,

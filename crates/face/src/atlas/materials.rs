@@ -6,7 +6,7 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use maxillo_fem::material::hyperelastic::{HyperelasticLaw, NeoHooke};
 use maxillo_fem::material::muscle::TransverselyIsotropicMuscle;
-use maxillo_fem::material::{Material, Orientation};
+use maxillo_fem::material::{LinearElastic, Material, Orientation};
 use maxillo_fem::mesh::Mesh;
 use maxillo_fem::model::{ElementSection, Model};
 
@@ -89,7 +89,7 @@ pub(super) fn tissues(
 
 impl Atlas {
     /// The model with finite-strain laws, for large deformation: passive skin (dermis,
-    /// hypodermis) neo-Hookean with the linear law's `E` and `nu` (`C10 = mu / 2`,
+    /// hypodermis) neo-Hookean with the model's linear `E` and `nu` (`C10 = mu / 2`,
     /// `D1 = 2 / kappa`), and every muscle element its own material, the hyperelastic
     /// [`TransverselyIsotropicMuscle`] ([`crate::tissue::muscle_parameters`]: a neo-Hookean matrix
     /// of 6.2 kPa, nu = 0.49, stiffened along the element's fibre by the muscle's
@@ -106,8 +106,12 @@ impl Atlas {
             let Some(mat) = model.materials.iter_mut().find(|m| m.name == name) else {
                 continue;
             };
-            let law = NeoHooke::from_young_poisson(name, SKIN_YOUNG, SKIN_POISSON)
-                .map_err(AtlasError::Material)?;
+            let (young, poisson) = match mat.elastic {
+                Some(LinearElastic::Isotropic { young, poisson }) => (young, poisson),
+                _ => (SKIN_YOUNG, SKIN_POISSON),
+            };
+            let law =
+                NeoHooke::from_young_poisson(name, young, poisson).map_err(AtlasError::Material)?;
             mat.hyperelastic = Some(HyperelasticLaw::NeoHooke(law));
         }
         for info in &self.muscles {
