@@ -246,10 +246,24 @@ fn the_planner_predicts_what_the_solve_does() {
 #[test]
 fn nonlinear_flag_solves_in_large_deformation() {
     let tmp = tempfile::tempdir().unwrap();
-    let (lin, nl) = (tmp.path().join("lin"), tmp.path().join("nl"));
+    let s_nl = linear_against_nonlinear(tmp.path(), None, 5, |d, m| d <= 0.1 * m.max(0.1));
+    assert!(s_nl["analysis"].as_str().unwrap().contains("nonlinear"));
+}
+
+/// A 1 mm mandibular advancement of `model` (the atlas when `None`) solved linearly and in
+/// `increments` nonlinear increments; `close(difference, motion)` must hold at every
+/// landmark. Returns the nonlinear summary.
+fn linear_against_nonlinear(
+    tmp: &Path,
+    model: Option<&Path>,
+    increments: usize,
+    close: impl Fn(f64, f64) -> bool,
+) -> serde_json::Value {
+    let (lin, nl) = (tmp.join("lin"), tmp.join("nl"));
+    let n = increments.to_string();
     for (dir, extra) in [
         (&lin, vec![]),
-        (&nl, vec!["--nonlinear", "--increments", "5"]),
+        (&nl, vec!["--nonlinear", "--increments", &n]),
     ] {
         let mut args = vec![
             "face",
@@ -259,20 +273,23 @@ fn nonlinear_flag_solves_in_large_deformation() {
             "--out",
             p(dir),
         ];
+        if let Some(m) = model {
+            args.extend(["--model", p(m)]);
+        }
         args.extend(extra);
         let o = maxillo(&args);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    let (s_nl, a, b) = (summary(&nl), moves(&summary(&lin)), moves(&summary(&nl)));
-    assert!(s_nl["analysis"].as_str().unwrap().contains("nonlinear"));
+    let (a, b) = (moves(&summary(&lin)), moves(&summary(&nl)));
     for (name, u) in &a {
         let d = (0..3)
             .map(|k| (u[k] - b[name][k]).powi(2))
             .sum::<f64>()
             .sqrt();
         let m = (0..3).map(|k| u[k] * u[k]).sum::<f64>().sqrt();
-        assert!(d <= 0.1 * m.max(0.1), "{name}: {d} of {m}");
+        assert!(close(d, m), "{name}: {d} of {m}");
     }
+    summary(&nl)
 }
 
 /// Three phantom patients (2 mm CT), matched, then operated on: a 5 mm mandibular
@@ -521,32 +538,5 @@ fn nonlinear_on_an_edited_deck_uses_its_constants() {
     );
     let model = tmp.path().join("layered.inp");
     std::fs::write(&model, out).unwrap();
-    let (lin, nl) = (tmp.path().join("lin"), tmp.path().join("nl"));
-    for (dir, extra) in [
-        (&lin, vec![]),
-        (&nl, vec!["--nonlinear", "--increments", "4"]),
-    ] {
-        let mut args = vec![
-            "face",
-            "osteotomy",
-            "--model",
-            p(&model),
-            "--advance-mandible",
-            "1",
-            "--out",
-            p(dir),
-        ];
-        args.extend(extra);
-        let o = maxillo(&args);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    }
-    let (a, b) = (moves(&summary(&lin)), moves(&summary(&nl)));
-    for (name, u) in &a {
-        let d = (0..3)
-            .map(|k| (u[k] - b[name][k]).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        let m = (0..3).map(|k| u[k] * u[k]).sum::<f64>().sqrt();
-        assert!(d <= 0.1 * m + 0.01, "{name}: {d} of {m}");
-    }
+    linear_against_nonlinear(tmp.path(), Some(&model), 4, |d, m| d <= 0.1 * m + 0.01);
 }

@@ -36,6 +36,18 @@ fn ratio(p: &Prediction, name: &str) -> f64 {
         .unwrap_or_else(|| panic!("no ratio {name}"))
 }
 
+/// The published ranges of the mandibular advancement's ratios.
+fn assert_mandibular_ranges(p: &Prediction) {
+    for (name, lo, hi) in [
+        ("Pg'/Pg", 0.8, 1.33),
+        ("B'/B", 0.8, 1.1),
+        ("Li/LI", 0.4, 0.9),
+    ] {
+        let r = ratio(p, name);
+        assert!((lo..=hi).contains(&r), "{name} = {r}");
+    }
+}
+
 #[test]
 fn segments_follow_the_atlas_bones() {
     let s = surgery();
@@ -66,14 +78,7 @@ fn segments_follow_the_atlas_bones() {
 fn mandibular_advancement_5mm_ratios_in_range() {
     let s = surgery();
     let p = run(&s, "[[move]]\nsegment = \"mandible\"\nadvance = 5.0\n");
-    for (name, lo, hi) in [
-        ("Pg'/Pg", 0.8, 1.33),
-        ("B'/B", 0.8, 1.1),
-        ("Li/LI", 0.4, 0.9),
-    ] {
-        let r = ratio(&p, name);
-        assert!((lo..=hi).contains(&r), "{name} = {r}");
-    }
+    assert_mandibular_ranges(&p);
     assert!(p
         .ratios
         .iter()
@@ -369,14 +374,7 @@ fn sliding_settles_in_the_concave_corners_of_the_bone() {
     let deepest = p.solve.max_penetration_mm.unwrap();
     assert!(deepest <= 0.05, "{deepest}");
     // and the mandibular ratios are in their ranges
-    for (name, lo, hi) in [
-        ("Pg'/Pg", 0.8, 1.33),
-        ("B'/B", 0.8, 1.1),
-        ("Li/LI", 0.4, 0.9),
-    ] {
-        let r = ratio(&p, name);
-        assert!((lo..=hi).contains(&r), "{name} = {r}");
-    }
+    assert_mandibular_ranges(&p);
     assert!(
         p.solve.contact_iterations <= 20,
         "{}",
