@@ -17,6 +17,15 @@ pub fn osteotomy(page: &mut Page, ctx: &Ctx, s: &Value) {
         ("prediction", text(&s["prediction"])),
         ("boundary conditions", text(&s["boundary"])),
         ("soft landmarks from", text(&s["soft_landmarks_from"])),
+        (
+            "skin Young's modulus, dermis / hypodermis (kPa)",
+            format!(
+                "{} / {} ({})",
+                text(&s["tissue"]["dermis_young_kpa"]),
+                text(&s["tissue"]["hypodermis_young_kpa"]),
+                text(&s["tissue"]["source"])
+            ),
+        ),
         ("nodes", text(&s["nodes"])),
         ("elements", text(&s["elements"])),
         ("largest displacement (mm)", text(&s["max_displacement_mm"])),
