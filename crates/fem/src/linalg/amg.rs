@@ -14,6 +14,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::block::{largest_block, BlockCsr};
 use super::cholesky::{CholeskySolver, Ordering};
 use super::csr::{CsrMatrix, LinearOperator};
 use super::smoother::{largest_eigenvalue, Chebyshev};
@@ -131,14 +132,17 @@ impl Amg {
                 break;
             }
             let (t_prol, b_coarse, blocks_coarse) = tentative(&blocks, &agg, n_agg, &b, k);
-            let p = if levels.len() < options.smoothed_levels {
-                let p = smooth_prolongator(a, &inv_diag, largest, &t_prol);
-                drop(t_prol);
-                p
+            let (r, c) = (largest_block(&blocks), largest_block(&blocks_coarse));
+            let t_blocks = BlockCsr::from_csr(&t_prol, &blocks, &blocks_coarse, r, c);
+            drop(t_prol);
+            let p_blocks = if levels.len() < options.smoothed_levels {
+                smooth_prolongator(a, &blocks, &inv_diag, largest, &t_blocks)
             } else {
-                t_prol
+                t_blocks
             };
-            let coarse = galerkin(a, &p);
+            let coarse = galerkin(a, &blocks, &blocks_coarse, &p_blocks);
+            let p = p_blocks.to_csr(&blocks, &blocks_coarse);
+            drop(p_blocks);
             let smoother = Chebyshev::new(options.smoothing_degree, largest);
             let size = LevelSize {
                 equations: a.rows,
@@ -243,33 +247,14 @@ impl Amg {
     }
 }
 
-/// Coarse rows of one slice of the Galerkin product.
-const GALERKIN_SLICES: usize = 16;
-
-/// The Galerkin coarse operator P^T A P: A P first, then P^T A P in [`GALERKIN_SLICES`]
-/// slices of coarse rows, each from its slice of P^T alone, so neither all of P^T nor a
-/// second copy of the product is ever held.
-fn galerkin(a: &CsrMatrix, p: &CsrMatrix) -> CsrMatrix {
-    let ap = a.multiply(p);
-    let nc = p.cols;
-    let per = nc.div_ceil(GALERKIN_SLICES).max(1);
-    let mut row_ptr = Vec::with_capacity(nc + 1);
-    row_ptr.push(0);
-    let (mut col_idx, mut values) = (Vec::new(), Vec::new());
-    for first in (0..nc).step_by(per) {
-        let slice = p.transpose_rows(first, (first + per).min(nc)).multiply(&ap);
-        let offset = col_idx.len();
-        row_ptr.extend(slice.row_ptr[1..].iter().map(|q| q + offset));
-        col_idx.extend_from_slice(&slice.col_idx);
-        values.extend_from_slice(&slice.values);
-    }
-    CsrMatrix {
-        rows: nc,
-        cols: nc,
-        row_ptr,
-        col_idx,
-        values,
-    }
+/// The Galerkin coarse operator P^T A P in blocks (node by aggregate on the finest
+/// level): A P first, from the scalar rows of A, then P^T (A P) by coarse block rows,
+/// without forming P^T; the coarse operator goes back to scalar rows.
+fn galerkin(a: &CsrMatrix, blocks: &[usize], coarse_blocks: &[usize], p: &BlockCsr) -> CsrMatrix {
+    let ap = p.left_multiply(a, blocks);
+    let coarse = p.transpose_multiply(&ap);
+    drop(ap);
+    coarse.to_csr(coarse_blocks, coarse_blocks)
 }
 
 /// The strong connections between blocks, as adjacency lists without self loops.
@@ -466,22 +451,39 @@ fn gram_schmidt(members: &[usize], b: &[f64], k: usize) -> (Vec<f64>, Vec<f64>) 
     (q, r)
 }
 
-/// P = (I - omega D^-1 A) T with omega = 4 / (3 lambda_max(D^-1 A)).
-fn smooth_prolongator(a: &CsrMatrix, inv_diag: &[f64], largest: f64, t: &CsrMatrix) -> CsrMatrix {
+/// P = (I - omega D^-1 A) T with omega = 4 / (3 lambda_max(D^-1 A)), in the blocks of `t`
+/// (block rows `blocks`, one block per row: the aggregate of the block).
+fn smooth_prolongator(
+    a: &CsrMatrix,
+    blocks: &[usize],
+    inv_diag: &[f64],
+    largest: f64,
+    t: &BlockCsr,
+) -> BlockCsr {
     let omega = 4.0 / (3.0 * largest);
-    let mut p = a.multiply(t);
-    for i in 0..p.rows {
-        let (ta, tb) = (t.row_ptr[i], t.row_ptr[i + 1]);
-        let first = if ta < tb { t.col_idx[ta] as usize } else { 0 };
-        let scale = omega * inv_diag[i];
-        for q in p.row_ptr[i]..p.row_ptr[i + 1] {
-            let j = p.col_idx[q] as usize;
-            let mut v = -scale * p.values[q];
-            if j >= first && j < first + (tb - ta) {
-                v += t.values[ta + j - first];
+    let mut p = t.left_multiply(a, blocks);
+    let (r, c) = (p.r, p.c);
+    let size = r * c;
+    let (row_ptr, col_idx) = (&p.row_ptr, &p.col_idx);
+    p.values
+        .par_chunks_mut(size)
+        .enumerate()
+        .with_min_len(1024)
+        .for_each(|(q, block)| {
+            // The block row of block q (row_ptr is sorted: the last row starting at or
+            // before q).
+            let i = row_ptr.partition_point(|&s| s <= q) - 1;
+            let j = col_idx[q];
+            let tq = (t.row_ptr[i]..t.row_ptr[i + 1]).find(|&s| t.col_idx[s] == j);
+            for l in 0..blocks[i + 1] - blocks[i] {
+                let scale = omega * inv_diag[blocks[i] + l];
+                let row = &mut block[l * c..(l + 1) * c];
+                row.iter_mut().for_each(|v| *v *= -scale);
+                if let Some(s) = tq {
+                    let trow = &t.values[s * size + l * c..s * size + (l + 1) * c];
+                    row.iter_mut().zip(trow).for_each(|(v, tv)| *v += tv);
+                }
             }
-            p.values[q] = v;
-        }
-    }
+        });
     p
 }

@@ -4,6 +4,7 @@
 //! algebraic multigrid.
 
 pub mod amg;
+pub mod block;
 pub mod cg;
 pub mod cholesky;
 pub mod csr;
