@@ -18,7 +18,9 @@ use std::time::Instant;
 use maxillo_fem::assembly::{self, DofMap};
 use maxillo_fem::element::ElementType;
 use maxillo_fem::generate;
-use maxillo_fem::linalg::{Amg, AmgOptions, CsrMatrix, LinearOperator, SymmetricCsr};
+use maxillo_fem::linalg::{
+    Amg, AmgOptions, BlockSymmetric, CsrMatrix, LinearOperator, SymmetricCsr,
+};
 use maxillo_fem::material::Material;
 use maxillo_fem::model::{ElementSection, FacePressure, Model, Prescribed, Step};
 use maxillo_fem::solve::linear::{
@@ -121,12 +123,14 @@ fn kernels(n: usize, element: &str, nu: f64) {
     .expect("the block assembles");
     let full = CsrMatrix::from_symmetric(&pattern, &values);
     let sym = SymmetricCsr::from_full(&full).expect("a block in node order has a narrow band");
+    let blocked = BlockSymmetric::<f64>::from_full(&full).expect("three free dofs per node");
     let (blocks, null, modes) = rigid_body_modes(&model, &dofs);
     let amg = Amg::new(&full, blocks, null, modes, &AmgOptions::default()).expect("AMG");
     let m = full.rows;
     let x: Vec<f64> = (0..m).map(|i| ((i * 7) % 13) as f64 - 6.0).collect();
     let mut y = vec![0.0; m];
     let (mut t_full, mut t_sym, mut c_full, mut c_sym) = (vec![], vec![], vec![], vec![]);
+    let (mut t_block, mut c_block) = (vec![], vec![]);
     for _ in 0..15 {
         let t = Instant::now();
         full.mul_into(&x, &mut y);
@@ -140,23 +144,35 @@ fn kernels(n: usize, element: &str, nu: f64) {
         let t = Instant::now();
         amg.apply(&sym, &x, &mut y);
         c_sym.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        blocked.mul_into(&x, &mut y);
+        t_block.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        amg.apply(&blocked, &x, &mut y);
+        c_block.push(t.elapsed().as_secs_f64());
     }
     println!("host: {}", maxillo_geometry::host::describe());
     println!(
-        "N = {n}: {m} equations, {} entries ({:.0} MB both triangles, {:.0} MB upper)",
+        "N = {n}: {m} equations, {} entries ({:.0} MB both triangles, {:.0} MB upper, \
+         {:.0} MB upper in 3 x 3 blocks)",
         full.nnz(),
         full.bytes() as f64 / 1e6,
-        sym.bytes() as f64 / 1e6
+        sym.bytes() as f64 / 1e6,
+        blocked.bytes() as f64 / 1e6
     );
     println!(
-        "  product: both triangles {:.1} ms, symmetric {:.1} ms (medians of 15)",
+        "  product: both triangles {:.1} ms, symmetric {:.1} ms, symmetric blocks {:.1} ms \
+         (medians of 15)",
         1e3 * median_seconds(&mut t_full),
-        1e3 * median_seconds(&mut t_sym)
+        1e3 * median_seconds(&mut t_sym),
+        1e3 * median_seconds(&mut t_block)
     );
     println!(
-        "  V-cycle: both triangles {:.1} ms, symmetric {:.1} ms; levels {:?}",
+        "  V-cycle: both triangles {:.1} ms, symmetric {:.1} ms, symmetric blocks {:.1} ms; \
+         levels {:?}",
         1e3 * median_seconds(&mut c_full),
         1e3 * median_seconds(&mut c_sym),
+        1e3 * median_seconds(&mut c_block),
         amg.sizes()
     );
 }

@@ -109,6 +109,15 @@ impl Accumulator {
         &mut self.values[slot * self.size..(slot + 1) * self.size]
     }
 
+    /// Forgets the row.
+    fn clear(&mut self) {
+        for &j in &self.cols {
+            self.marker[j as usize] = u32::MAX;
+        }
+        self.cols.clear();
+        self.values.clear();
+    }
+
     /// Appends the row, block columns sorted, to `cols` and `values`; returns its length.
     fn flush(&mut self, cols: &mut Vec<u32>, values: &mut Vec<f64>) -> usize {
         let mut order: Vec<(u32, u32)> = self
@@ -126,6 +135,20 @@ impl Accumulator {
         self.cols.clear();
         self.values.clear();
         order.len()
+    }
+}
+
+/// d += a b for dense blocks by rows: a is `r` x `k`, b `k` x `c`, d `r` x `c`.
+#[inline(always)]
+fn multiply_add(a: &[f64], b: &[f64], d: &mut [f64], r: usize, k: usize, c: usize) {
+    let (a, b, d) = (&a[..r * k], &b[..k * c], &mut d[..r * c]);
+    for l in 0..r {
+        for m in 0..k {
+            let w = a[l * k + m];
+            for j in 0..c {
+                d[l * c + j] += w * b[m * c + j];
+            }
+        }
     }
 }
 
@@ -233,30 +256,33 @@ impl BlockCsr {
     }
 
     /// [`Self::left_multiply`] with the block size as arguments, inlined into each call
-    /// with constants so the kernel is specialised to them.
+    /// with constants so the kernels are specialised to them. Each block row of A is
+    /// gathered into `r` x `r` blocks first, then multiplied block by block.
     #[inline(always)]
     fn left_multiply_sized(&self, a: &CsrMatrix, blocks: &[usize], r: usize, c: usize) -> BlockCsr {
         let of = block_of(blocks);
-        let size = r * c;
+        let (size_a, size) = (r * r, r * c);
         let (row_ptr, col_idx, values) = by_tasks(self.rows, |first, last| {
+            let mut row = Accumulator::new(self.rows, size_a);
             let mut acc = Accumulator::new(self.cols, size);
             let (mut lens, mut out_cols, mut out_vals) = (Vec::new(), Vec::new(), Vec::new());
             for i in first..last {
                 for (l, eq) in (blocks[i]..blocks[i + 1]).enumerate() {
                     for p in a.row_ptr[eq]..a.row_ptr[eq + 1] {
                         let col = a.col_idx[p] as usize;
-                        let k = of[col] as usize;
-                        let local = col - blocks[k];
-                        let v = a.values[p];
-                        for q in self.row_ptr[k]..self.row_ptr[k + 1] {
-                            let src = &self.values[q * size + local * c..q * size + local * c + c];
-                            let dst = &mut acc.block(self.col_idx[q])[l * c..l * c + c];
-                            for (d, s) in dst.iter_mut().zip(src) {
-                                *d += v * s;
-                            }
-                        }
+                        let k = of[col];
+                        row.block(k)[l * r + col - blocks[k as usize]] = a.values[p];
                     }
                 }
+                for (slot, &k) in row.cols.iter().enumerate() {
+                    let ab = &row.values[slot * size_a..(slot + 1) * size_a];
+                    let k = k as usize;
+                    for q in self.row_ptr[k]..self.row_ptr[k + 1] {
+                        let pb = &self.values[q * size..(q + 1) * size];
+                        multiply_add(ab, pb, acc.block(self.col_idx[q]), r, r, c);
+                    }
+                }
+                row.clear();
                 lens.push(acc.flush(&mut out_cols, &mut out_vals));
             }
             (lens, out_cols, out_vals)

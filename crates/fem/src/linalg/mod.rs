@@ -5,6 +5,7 @@
 
 pub mod amg;
 pub mod block;
+pub mod block_symmetric;
 pub mod cg;
 pub mod cholesky;
 pub mod csr;
@@ -14,6 +15,7 @@ pub mod smoother;
 pub mod symmetric;
 
 pub use amg::{Amg, AmgOptions};
+pub use block_symmetric::BlockSymmetric;
 pub use cg::{CgOptions, CgOutcome};
 pub use cholesky::{CholeskySolver, Ordering, Precision, SolveInfo};
 pub use csr::{CsrMatrix, LinearOperator};

@@ -7,7 +7,9 @@ use std::time::Instant;
 use super::{element_stiffness, singular_error, Stats, Timings};
 use crate::assembly::{self, DofMap};
 use crate::linalg::csr::dot;
-use crate::linalg::{cg, Amg, AmgOptions, CgOptions, CgOutcome, CsrMatrix, SymmetricCsr};
+use crate::linalg::{
+    cg, Amg, AmgOptions, BlockSymmetric, CgOptions, CgOutcome, CsrMatrix, SymmetricCsr,
+};
 use crate::model::Model;
 use crate::solve::SolveError;
 
@@ -132,14 +134,24 @@ pub(super) fn solve(
     let mut x = start.map_or_else(|| vec![0.0; n], |u| scaled_start(&a, &rhs, dofs, u));
     // The iterations stream the matrix: its upper triangle alone, multiplied symmetrically,
     // is half the memory and half the traffic (kept in full for a matrix of large
-    // bandwidth, where the symmetric product would not pay).
-    let outcome = match SymmetricCsr::from_full(&a) {
-        Some(sym) => {
-            drop(a);
-            crate::memory::release_free_memory();
-            cg::solve(&sym, &rhs, &mut x, |r, z| amg.apply(&sym, r, z), cg_options)
-        }
-        None => cg::solve(&a, &rhs, &mut x, |r, z| amg.apply(&a, r, z), cg_options),
+    // bandwidth, where the symmetric product would not pay); in 3 x 3 node blocks, where
+    // every node has three free dofs, one index per block instead of per entry.
+    let outcome = if let Some(blocked) = BlockSymmetric::<f64>::from_full(&a) {
+        drop(a);
+        crate::memory::release_free_memory();
+        cg::solve(
+            &blocked,
+            &rhs,
+            &mut x,
+            |r, z| amg.apply(&blocked, r, z),
+            cg_options,
+        )
+    } else if let Some(sym) = SymmetricCsr::from_full(&a) {
+        drop(a);
+        crate::memory::release_free_memory();
+        cg::solve(&sym, &rhs, &mut x, |r, z| amg.apply(&sym, r, z), cg_options)
+    } else {
+        cg::solve(&a, &rhs, &mut x, |r, z| amg.apply(&a, r, z), cg_options)
     };
     let t_solve = t.elapsed().as_secs_f64();
     Ok(Iterative {
