@@ -15,9 +15,11 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::block::{largest_block, BlockCsr};
+use super::block_symmetric::BlockSymmetric;
 use super::cholesky::{CholeskySolver, Ordering};
 use super::csr::{CsrMatrix, LinearOperator};
 use super::smoother::{largest_eigenvalue, Chebyshev};
+use super::symmetric::SymmetricCsr;
 use super::SparseError;
 
 /// Settings of the hierarchy.
@@ -61,14 +63,46 @@ pub struct LevelSize {
     pub nonzeros: usize,
 }
 
+/// The operator of a coarse level, in the leanest form its pattern allows: the upper
+/// triangle of 6 x 6 aggregate blocks (six kept modes per aggregate), the upper triangle,
+/// or both triangles.
+enum CoarseOperator {
+    Blocks(BlockSymmetric<f64, 6>),
+    Upper(SymmetricCsr),
+    Full(CsrMatrix),
+}
+
+impl CoarseOperator {
+    fn new(a: CsrMatrix) -> Self {
+        if let Some(b) = BlockSymmetric::<f64, 6>::from_full(&a) {
+            CoarseOperator::Blocks(b)
+        } else if let Some(u) = SymmetricCsr::from_full(&a) {
+            CoarseOperator::Upper(u)
+        } else {
+            CoarseOperator::Full(a)
+        }
+    }
+
+    fn bytes(&self) -> usize {
+        match self {
+            CoarseOperator::Blocks(b) => b.bytes(),
+            CoarseOperator::Upper(u) => u.bytes(),
+            CoarseOperator::Full(a) => a.bytes(),
+        }
+    }
+}
+
 struct Level {
     /// The operator of a coarse level (`None` on the finest, which stays the caller's).
-    a: Option<CsrMatrix>,
+    a: Option<CoarseOperator>,
     size: LevelSize,
     inv_diag: Vec<f64>,
     smoother: Chebyshev,
-    /// The prolongator; the restriction is its transpose, applied without being stored.
-    p: CsrMatrix,
+    /// The prolongator in blocks (rows `blocks`, columns `coarse_blocks`); the restriction
+    /// is its transpose, applied without being stored.
+    p: BlockCsr,
+    blocks: Vec<usize>,
+    coarse_blocks: Vec<usize>,
 }
 
 /// A smoothed-aggregation hierarchy, applied as one V-cycle per preconditioner call.
@@ -141,8 +175,6 @@ impl Amg {
                 t_blocks
             };
             let coarse = galerkin(a, &blocks, &blocks_coarse, &p_blocks);
-            let p = p_blocks.to_csr(&blocks, &blocks_coarse);
-            drop(p_blocks);
             let smoother = Chebyshev::new(options.smoothing_degree, largest);
             let size = LevelSize {
                 equations: a.rows,
@@ -150,10 +182,12 @@ impl Amg {
             };
             levels.push(Level {
                 size,
-                a: owned.take(),
+                a: owned.take().map(CoarseOperator::new),
                 inv_diag,
                 smoother,
-                p,
+                p: p_blocks,
+                blocks: std::mem::take(&mut blocks),
+                coarse_blocks: blocks_coarse.clone(),
             });
             owned = Some(coarse);
             blocks = blocks_coarse;
@@ -194,7 +228,12 @@ impl Amg {
     pub fn bytes(&self) -> usize {
         self.levels
             .iter()
-            .map(|l| l.a.as_ref().map_or(0, CsrMatrix::bytes) + l.p.bytes() + l.inv_diag.len() * 8)
+            .map(|l| {
+                l.a.as_ref().map_or(0, CoarseOperator::bytes)
+                    + l.p.bytes()
+                    + l.inv_diag.len() * 8
+                    + (l.blocks.len() + l.coarse_blocks.len()) * 8
+            })
             .sum::<usize>()
             + self.coarse.factor_nnz() * 8
     }
@@ -216,7 +255,9 @@ impl Amg {
             return;
         };
         match &level.a {
-            Some(a) => self.level_cycle(fine, level, a, l, b, x),
+            Some(CoarseOperator::Blocks(a)) => self.level_cycle(fine, level, a, l, b, x),
+            Some(CoarseOperator::Upper(a)) => self.level_cycle(fine, level, a, l, b, x),
+            Some(CoarseOperator::Full(a)) => self.level_cycle(fine, level, a, l, b, x),
             None => self.level_cycle(fine, level, fine, l, b, x),
         }
     }
@@ -238,11 +279,12 @@ impl Amg {
         level.smoother.smooth(a, g, b, x, true, &mut r, &mut d);
         a.mul_into(x, &mut r);
         r.par_iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
-        let mut rc = vec![0.0; level.p.cols];
-        level.p.mul_transpose_into(&r, &mut rc);
+        let (fb, cb) = (&level.blocks, &level.coarse_blocks);
+        let mut rc = vec![0.0; cb[cb.len() - 1]];
+        level.p.mul_transpose_into(fb, cb, &r, &mut rc);
         let mut xc = vec![0.0; rc.len()];
         self.cycle(fine, l + 1, &rc, &mut xc);
-        level.p.mul_add(1.0, &xc, x);
+        level.p.mul_add(fb, cb, &xc, x);
         level.smoother.smooth(a, g, b, x, false, &mut r, &mut d);
     }
 }

@@ -77,6 +77,19 @@ fn by_tasks(
     (row_ptr, col_idx, values)
 }
 
+/// Fixed block-row ranges of [`BlockCsr::mul_transpose_into`].
+const TRANSPOSE_PARTS: usize = 8;
+
+/// `x` (split by `blocks`) with each block padded with zeros to `c` entries.
+fn pad(blocks: &[usize], x: &[f64], c: usize) -> Vec<f64> {
+    let nb = blocks.len() - 1;
+    let mut p = vec![0.0; nb * c];
+    for j in 0..nb {
+        p[j * c..j * c + blocks[j + 1] - blocks[j]].copy_from_slice(&x[blocks[j]..blocks[j + 1]]);
+    }
+    p
+}
+
 /// A dense accumulator of one block row: the blocks met so far, in the order met.
 struct Accumulator {
     /// Slot of each block column in the current row (`u32::MAX`: none).
@@ -156,6 +169,137 @@ impl BlockCsr {
     /// Stored blocks.
     pub fn blocks(&self) -> usize {
         self.col_idx.len()
+    }
+
+    /// Bytes held by the arrays.
+    pub fn bytes(&self) -> usize {
+        self.row_ptr.len() * 8 + self.col_idx.len() * 4 + self.values.len() * 8
+    }
+
+    /// y += M x for scalar vectors: rows split by `row_blocks`, columns by `col_blocks`
+    /// (the splits the blocks were padded from).
+    ///
+    /// # Panics
+    /// If the lengths do not match the matrix.
+    pub fn mul_add(&self, row_blocks: &[usize], col_blocks: &[usize], x: &[f64], y: &mut [f64]) {
+        assert_eq!(x.len(), col_blocks[self.cols]);
+        assert_eq!(y.len(), row_blocks[self.rows]);
+        match (self.r, self.c) {
+            (3, 6) => self.mul_add_sized(row_blocks, col_blocks, x, y, 3, 6),
+            (6, 6) => self.mul_add_sized(row_blocks, col_blocks, x, y, 6, 6),
+            (r, c) => self.mul_add_sized(row_blocks, col_blocks, x, y, r, c),
+        }
+    }
+
+    #[inline(always)]
+    fn mul_add_sized(
+        &self,
+        row_blocks: &[usize],
+        col_blocks: &[usize],
+        x: &[f64],
+        y: &mut [f64],
+        r: usize,
+        c: usize,
+    ) {
+        let padded = pad(col_blocks, x, c);
+        let size = r * c;
+        // Split y by block rows, in tasks of BLOCK_ROWS_PER_TASK block rows.
+        let mut pieces: Vec<(usize, &mut [f64])> = Vec::new();
+        let mut rest = y;
+        for first in (0..self.rows).step_by(BLOCK_ROWS_PER_TASK) {
+            let last = (first + BLOCK_ROWS_PER_TASK).min(self.rows);
+            let (head, tail) = rest.split_at_mut(row_blocks[last] - row_blocks[first]);
+            pieces.push((first, head));
+            rest = tail;
+        }
+        pieces.into_par_iter().for_each(|(first, piece)| {
+            let last = (first + BLOCK_ROWS_PER_TASK).min(self.rows);
+            let base = row_blocks[first];
+            for i in first..last {
+                let mut acc = [0.0; 8];
+                let acc = &mut acc[..r];
+                for q in self.row_ptr[i]..self.row_ptr[i + 1] {
+                    let j = self.col_idx[q] as usize;
+                    let blk = &self.values[q * size..(q + 1) * size];
+                    let xj = &padded[j * c..(j + 1) * c];
+                    for (l, a) in acc.iter_mut().enumerate() {
+                        let row = &blk[l * c..(l + 1) * c];
+                        *a += row.iter().zip(xj).map(|(u, v)| u * v).sum::<f64>();
+                    }
+                }
+                let out = &mut piece[row_blocks[i] - base..row_blocks[i + 1] - base];
+                for (o, a) in out.iter_mut().zip(acc.iter()) {
+                    *o += a;
+                }
+            }
+        });
+    }
+
+    /// y = M^T x for scalar vectors (splits as in [`Self::mul_add`]): [`TRANSPOSE_PARTS`]
+    /// fixed ranges of block rows, each summed into its own padded copy of y on the rayon
+    /// pool, added in range order.
+    ///
+    /// # Panics
+    /// If the lengths do not match the matrix.
+    pub fn mul_transpose_into(
+        &self,
+        row_blocks: &[usize],
+        col_blocks: &[usize],
+        x: &[f64],
+        y: &mut [f64],
+    ) {
+        assert_eq!(x.len(), row_blocks[self.rows]);
+        assert_eq!(y.len(), col_blocks[self.cols]);
+        match (self.r, self.c) {
+            (3, 6) => self.mul_transpose_sized(row_blocks, col_blocks, x, y, 3, 6),
+            (6, 6) => self.mul_transpose_sized(row_blocks, col_blocks, x, y, 6, 6),
+            (r, c) => self.mul_transpose_sized(row_blocks, col_blocks, x, y, r, c),
+        }
+    }
+
+    #[inline(always)]
+    fn mul_transpose_sized(
+        &self,
+        row_blocks: &[usize],
+        col_blocks: &[usize],
+        x: &[f64],
+        y: &mut [f64],
+        r: usize,
+        c: usize,
+    ) {
+        let size = r * c;
+        let per = self.rows.div_ceil(TRANSPOSE_PARTS).max(1);
+        let parts: Vec<Vec<f64>> = (0..TRANSPOSE_PARTS)
+            .into_par_iter()
+            .map(|t| {
+                let mut part = vec![0.0; self.cols * c];
+                let (first, last) = ((t * per).min(self.rows), ((t + 1) * per).min(self.rows));
+                for i in first..last {
+                    let mut xi = [0.0; 8];
+                    let w = row_blocks[i + 1] - row_blocks[i];
+                    xi[..w].copy_from_slice(&x[row_blocks[i]..row_blocks[i + 1]]);
+                    for q in self.row_ptr[i]..self.row_ptr[i + 1] {
+                        let j = self.col_idx[q] as usize;
+                        let blk = &self.values[q * size..(q + 1) * size];
+                        let out = &mut part[j * c..(j + 1) * c];
+                        for (l, &xl) in xi[..r].iter().enumerate() {
+                            for (o, v) in out.iter_mut().zip(&blk[l * c..(l + 1) * c]) {
+                                *o += v * xl;
+                            }
+                        }
+                    }
+                }
+                part
+            })
+            .collect();
+        let mut sum = vec![0.0; self.cols * c];
+        for part in parts {
+            sum.iter_mut().zip(part).for_each(|(s, v)| *s += v);
+        }
+        for j in 0..self.cols {
+            let w = col_blocks[j + 1] - col_blocks[j];
+            y[col_blocks[j]..col_blocks[j + 1]].copy_from_slice(&sum[j * c..j * c + w]);
+        }
     }
 
     /// The scalar matrix `m` in blocks: rows split by `row_blocks`, columns by
@@ -472,6 +616,18 @@ mod tests {
             for (x, y) in r1.iter().zip(r2) {
                 assert!((x - y).abs() <= 1e-12 * y.abs().max(1.0));
             }
+        }
+        let xc: Vec<f64> = (0..nc).map(|i| (i % 7) as f64 - 3.0).collect();
+        let (mut y1, mut y2) = (vec![1.0; a.rows], vec![1.0; a.rows]);
+        p.mul_add(1.0, &xc, &mut y1);
+        pb.mul_add(&blocks, &coarse, &xc, &mut y2);
+        assert_eq!(y1, y2);
+        let xf: Vec<f64> = (0..a.rows).map(|i| (i % 5) as f64 - 2.0).collect();
+        let (mut z1, mut z2) = (vec![0.0; nc], vec![1.0; nc]);
+        p.mul_transpose_into(&xf, &mut z1);
+        pb.mul_transpose_into(&blocks, &coarse, &xf, &mut z2);
+        for (u, v) in z1.iter().zip(&z2) {
+            assert!((u - v).abs() <= 1e-12 * u.abs().max(1.0));
         }
         let g = pb.transpose_multiply(&ap).to_csr(&coarse, &coarse);
         let g_scalar = p.transpose().multiply(&ap_scalar);

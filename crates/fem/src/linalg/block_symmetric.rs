@@ -1,4 +1,5 @@
-//! A symmetric matrix of 3 x 3 node blocks stored as its upper block triangle, multiplied
+//! A symmetric matrix of B x B blocks (3 x 3 node blocks by default, 6 x 6 aggregate blocks
+//! of the multigrid hierarchy) stored as its upper block triangle, multiplied
 //! by the symmetric product: one column index per block instead of per entry, and a
 //! fixed 3 x 3 kernel, for the conjugate-gradient iterations and the finest level's
 //! smoothing of a 3D stiffness whose free equations come three per node.
@@ -36,64 +37,63 @@ impl Value for f32 {
 }
 
 /// The upper block triangle (diagonal blocks included, stored whole and first in their
-/// block row) of a symmetric matrix of 3 x 3 blocks, by block rows.
+/// block row) of a symmetric matrix of B x B blocks, by block rows.
 #[derive(Clone, Debug, Default)]
-pub struct BlockSymmetric<T: Value> {
-    /// Block rows (equations / 3).
+pub struct BlockSymmetric<T: Value, const B: usize = 3> {
+    /// Block rows (equations / B).
     pub nb: usize,
     row_ptr: Vec<usize>,
     col_idx: Vec<u32>,
-    /// 9 values per block, by rows.
+    /// B^2 values per block, by rows.
     values: Vec<T>,
     bounds: Vec<usize>,
     spill: Vec<usize>,
 }
 
-impl<T: Value> BlockSymmetric<T> {
-    /// The upper block triangle of `a` (symmetric, both triangles stored) in blocks of
-    /// three consecutive equations, or `None` when its rows are not a multiple of three,
-    /// the blocks of a block row do not all hold whole 3 x 3 blocks, or the mirrored
+impl<T: Value, const B: usize> BlockSymmetric<T, B> {
+    /// The upper block triangle of `a` (symmetric, both triangles stored) in blocks of B
+    /// consecutive equations, or `None` when its rows are not a multiple of B (or B is
+    /// over 8), the blocks of a block row do not all hold whole B x B blocks, or the mirrored
     /// blocks reach so far beyond their ranges (a matrix of large bandwidth) that the
     /// spill vectors would cost more than the triangle saves.
     pub fn from_full(a: &CsrMatrix) -> Option<Self> {
         let n = a.rows;
-        if n % 3 != 0 || n == 0 {
+        if n % B != 0 || n == 0 || B > 8 {
             return None;
         }
-        let nb = n / 3;
+        let nb = n / B;
         let mut row_ptr = Vec::with_capacity(nb + 1);
         row_ptr.push(0);
         let mut col_idx: Vec<u32> = Vec::new();
         let mut values: Vec<T> = Vec::new();
+        let mut rows = [(0usize, 0usize); B];
         for bi in 0..nb {
-            let rows: Vec<(usize, usize)> = (0..3)
-                .map(|l| {
-                    let eq = 3 * bi + l;
-                    let (s, e) = (a.row_ptr[eq], a.row_ptr[eq + 1]);
-                    // From the diagonal block on.
-                    let lo = a.col_idx[s..e].partition_point(|&c| (c as usize) < 3 * bi);
-                    (s + lo, e)
-                })
-                .collect();
+            for (l, row) in rows.iter_mut().enumerate() {
+                let eq = B * bi + l;
+                let (s, e) = (a.row_ptr[eq], a.row_ptr[eq + 1]);
+                // From the diagonal block on.
+                let lo = a.col_idx[s..e].partition_point(|&c| (c as usize) < B * bi);
+                *row = (s + lo, e);
+            }
             let len = rows[0].1 - rows[0].0;
-            if len % 3 != 0 || rows.iter().any(|&(s, e)| e - s != len) {
+            if len % B != 0 || rows.iter().any(|&(s, e)| e - s != len) {
                 return None;
             }
-            for k in (0..len).step_by(3) {
+            for k in (0..len).step_by(B) {
                 let c0 = a.col_idx[rows[0].0 + k] as usize;
-                if c0 % 3 != 0 {
+                if c0 % B != 0 {
                     return None;
                 }
                 for &(s, _) in &rows {
-                    for m in 0..3 {
+                    for m in 0..B {
                         if a.col_idx[s + k + m] as usize != c0 + m {
                             return None;
                         }
                     }
                 }
-                col_idx.push((c0 / 3) as u32);
+                col_idx.push((c0 / B) as u32);
                 for &(s, _) in &rows {
-                    values.extend(a.values[s + k..s + k + 3].iter().map(|&v| T::from_f64(v)));
+                    values.extend(a.values[s + k..s + k + B].iter().map(|&v| T::from_f64(v)));
                 }
             }
             if col_idx.get(row_ptr[bi]).copied() != Some(bi as u32) {
@@ -114,11 +114,11 @@ impl<T: Value> BlockSymmetric<T> {
                     .unwrap_or(0)
             })
             .collect();
-        // Each spill vector (3 values a block) is written and read once per product; the
-        // triangle saves the strictly lower blocks (9 values and an index each).
+        // Each spill vector (B values a block) is written and read once per product; the
+        // triangle saves the strictly lower blocks (B^2 values and an index each).
         let spilled: usize = spill.iter().sum();
-        let lower = (a.nnz() / 9).saturating_sub(nb) / 2;
-        if spilled * 3 * 16 > lower * (9 * std::mem::size_of::<T>() + 4) {
+        let lower = (a.nnz() / (B * B)).saturating_sub(nb) / 2;
+        if spilled * B * 16 > lower * (B * B * std::mem::size_of::<T>() + 4) {
             return None;
         }
         col_idx.shrink_to_fit();
@@ -147,13 +147,14 @@ impl<T: Value> BlockSymmetric<T> {
 
     /// y = beta y + alpha A x.
     fn product(&self, alpha: f64, x: &[f64], beta: f64, y: &mut [f64]) {
-        let n = 3 * self.nb;
+        let n = B * self.nb;
+        let bb = B * B;
         assert_eq!(x.len(), n);
         assert_eq!(y.len(), n);
         let mut pieces: Vec<&mut [f64]> = Vec::with_capacity(CHUNKS);
         let mut rest = &mut *y;
         for c in 0..CHUNKS {
-            let (head, tail) = rest.split_at_mut(3 * (self.bounds[c + 1] - self.bounds[c]));
+            let (head, tail) = rest.split_at_mut(B * (self.bounds[c + 1] - self.bounds[c]));
             pieces.push(head);
             rest = tail;
         }
@@ -162,42 +163,42 @@ impl<T: Value> BlockSymmetric<T> {
             .enumerate()
             .map(|(c, piece)| {
                 let (start, end) = (self.bounds[c], self.bounds[c + 1]);
-                let mut local = vec![0.0; 3 * (end - start)];
-                let mut spill = vec![0.0; 3 * self.spill[c]];
+                let mut local = vec![0.0; B * (end - start)];
+                let mut spill = vec![0.0; B * self.spill[c]];
                 for i in start..end {
                     let (a, b) = (self.row_ptr[i], self.row_ptr[i + 1]);
-                    let xi: [f64; 3] = x[3 * i..3 * i + 3].try_into().expect("three");
+                    let xi: [f64; B] = x[B * i..B * i + B].try_into().expect("a block");
                     // The diagonal block, whole.
-                    let d: &[T; 9] = self.values[9 * a..9 * a + 9].try_into().expect("nine");
-                    let mut s = [0.0; 3];
-                    for l in 0..3 {
-                        for m in 0..3 {
-                            s[l] += d[3 * l + m].into() * xi[m];
+                    let d = &self.values[bb * a..bb * a + bb];
+                    let mut s = [0.0; B];
+                    for l in 0..B {
+                        for m in 0..B {
+                            s[l] += d[B * l + m].into() * xi[m];
                         }
                     }
                     for p in a + 1..b {
                         let j = self.col_idx[p] as usize;
-                        let blk: &[T; 9] = self.values[9 * p..9 * p + 9].try_into().expect("nine");
-                        let xj: [f64; 3] = x[3 * j..3 * j + 3].try_into().expect("three");
-                        let mut t = [0.0; 3];
-                        for l in 0..3 {
-                            for m in 0..3 {
-                                let v: f64 = blk[3 * l + m].into();
+                        let blk = &self.values[bb * p..bb * p + bb];
+                        let xj: [f64; B] = x[B * j..B * j + B].try_into().expect("a block");
+                        let mut t = [0.0; B];
+                        for l in 0..B {
+                            for m in 0..B {
+                                let v: f64 = blk[B * l + m].into();
                                 s[l] += v * xj[m];
                                 t[m] += v * xi[l];
                             }
                         }
                         let target = if j < end {
-                            &mut local[3 * (j - start)..3 * (j - start) + 3]
+                            &mut local[B * (j - start)..B * (j - start) + B]
                         } else {
-                            &mut spill[3 * (j - end)..3 * (j - end) + 3]
+                            &mut spill[B * (j - end)..B * (j - end) + B]
                         };
-                        for m in 0..3 {
+                        for m in 0..B {
                             target[m] += t[m];
                         }
                     }
-                    for l in 0..3 {
-                        local[3 * (i - start) + l] += s[l];
+                    for l in 0..B {
+                        local[B * (i - start) + l] += s[l];
                     }
                 }
                 if beta == 0.0 {
@@ -215,7 +216,7 @@ impl<T: Value> BlockSymmetric<T> {
             })
             .collect();
         for (c, spill) in spills.iter().enumerate() {
-            let end = 3 * self.bounds[c + 1];
+            let end = B * self.bounds[c + 1];
             y[end..end + spill.len()]
                 .iter_mut()
                 .zip(spill)
@@ -224,9 +225,9 @@ impl<T: Value> BlockSymmetric<T> {
     }
 }
 
-impl<T: Value> LinearOperator for BlockSymmetric<T> {
+impl<T: Value, const B: usize> LinearOperator for BlockSymmetric<T, B> {
     fn size(&self) -> usize {
-        3 * self.nb
+        B * self.nb
     }
 
     fn mul_into(&self, x: &[f64], y: &mut [f64]) {
@@ -279,6 +280,8 @@ mod tests {
         };
         let sym = BlockSymmetric::<f64>::from_full(&full).expect("3 x 3 blocks");
         let single = BlockSymmetric::<f32>::from_full(&full).expect("3 x 3 blocks");
+        let six = BlockSymmetric::<f64, 6>::from_full(&full);
+        assert!(six.is_none(), "node blocks are not 6 x 6 blocks");
         let x: Vec<f64> = (0..n).map(|i| ((i * 7) % 19) as f64 - 9.0).collect();
         let (mut y1, mut y2, mut y3) = (vec![0.0; n], vec![3.0; n], vec![0.0; n]);
         full.mul_into(&x, &mut y1);
