@@ -419,3 +419,61 @@ fn linear_steps_start_from_the_previous_step() {
         }
     }
 }
+
+/// Three linear steps of one stiffness (the same prescribed dofs and values, a prescribed
+/// displacement among them; other pressures) build one multigrid hierarchy: the second and
+/// third steps take the first's and assemble only their loads, and every answer agrees
+/// with the direct solve.
+#[test]
+fn linear_load_cases_of_one_stiffness_share_one_hierarchy() {
+    use maxillo_fem::element::mass::MassKind;
+    use maxillo_fem::solve::analysis::{Analysis, StepResult};
+    let mut model = block("C3D8", 10, steel(0.3), |p| p);
+    let mut first = model.steps[0].clone();
+    // A top corner pulled up: a prescribed displacement whose share of the right-hand
+    // side the later steps reuse.
+    let corner = model
+        .mesh
+        .nodes_where(|p| (p[0] - 1.0).abs() < 1e-9 && (p[1] - 1.0).abs() < 1e-9 && p[2] > 0.999)[0];
+    first.prescribed.push(Prescribed {
+        node: corner,
+        dof: 2,
+        value: 1e-4,
+    });
+    let mut scaled = first.clone();
+    scaled.pressures.iter_mut().for_each(|p| p.magnitude = 1.5);
+    let mut half = first.clone();
+    let centre_x = |e: usize| {
+        let nodes = &model.mesh.elements[e].nodes;
+        nodes.iter().map(|&a| model.mesh.coords[a][0]).sum::<f64>() / nodes.len() as f64
+    };
+    half.pressures.retain(|p| centre_x(p.element) < 0.5);
+    model.steps = vec![first, scaled, half];
+    let cg = Options {
+        solver: SolverChoice::Cg,
+        ..Options::default()
+    };
+    let direct = Options {
+        solver: SolverChoice::Direct,
+        ..Options::default()
+    };
+    let mut analysis = Analysis::new(&model);
+    for index in 0..3 {
+        let StepResult::Linear(s) = analysis
+            .solve_step(index, &cg, MassKind::Consistent, &mut |_| {})
+            .unwrap()
+        else {
+            panic!("a linear step")
+        };
+        let reference = solve_static(&model, &model.steps[index], &direct).unwrap();
+        eprintln!(
+            "step {index}: {} iterations, hierarchy reused {}, {}",
+            s.stats.iterations, s.stats.hierarchy_reused, s.stats.preconditioner
+        );
+        assert_eq!(s.stats.solver, "cg");
+        assert_eq!(s.stats.hierarchy_reused, index > 0);
+        assert!(s.stats.residual <= 1e-10);
+        assert!(disagreement(&reference.u, &s.u) < 1e-8);
+    }
+    assert_eq!(analysis.linear_hierarchy_builds(), 1);
+}

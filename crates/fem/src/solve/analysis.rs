@@ -180,6 +180,11 @@ pub struct Analysis<'m> {
     time_offset: f64,
     /// Increments of the step in progress (also when it fails).
     current: Vec<IncrementLog>,
+    /// The stiffness and hierarchy of the last linear step solved by conjugate gradients,
+    /// while the next step is a linear one too.
+    linear_cache: Option<linear::LinearCache>,
+    /// Multigrid hierarchies built by the linear steps.
+    linear_builds: usize,
 }
 
 impl<'m> Analysis<'m> {
@@ -191,7 +196,15 @@ impl<'m> Analysis<'m> {
             velocity: None,
             time_offset: 0.0,
             current: Vec::new(),
+            linear_cache: None,
+            linear_builds: 0,
         }
+    }
+
+    /// Multigrid hierarchies the linear steps solved by conjugate gradients have built so
+    /// far (load cases of one stiffness share one).
+    pub fn linear_hierarchy_builds(&self) -> usize {
+        self.linear_builds
     }
 
     /// Increments completed in the step solved last (all of them when it failed midway).
@@ -212,7 +225,24 @@ impl<'m> Analysis<'m> {
         match &step.procedure {
             Procedure::Static(_) if !step.nlgeom => {
                 let previous = self.start.u.as_deref();
-                let s = linear::solve_static_from(self.model, step, options, previous)?;
+                // Keep the hierarchy only for a linear step to follow.
+                let keep = self
+                    .model
+                    .steps
+                    .get(index + 1)
+                    .is_some_and(|s| matches!(s.procedure, Procedure::Static(_)) && !s.nlgeom);
+                let s = linear::solve_static_reusing(
+                    self.model,
+                    step,
+                    options,
+                    previous,
+                    &mut self.linear_cache,
+                    keep,
+                );
+                let s = s.inspect_err(|_| self.linear_cache = None)?;
+                if s.stats.solver == "cg" && !s.stats.hierarchy_reused {
+                    self.linear_builds += 1;
+                }
                 self.start = StepStart {
                     u: Some(s.u.clone()),
                     f_ext: None,
@@ -220,9 +250,11 @@ impl<'m> Analysis<'m> {
                 self.velocity = None;
                 Ok(StepResult::Linear(s))
             }
-            Procedure::Static(_) | Procedure::Dynamic(_) => self
-                .nonlinear_step(index, step, options, mass, on_increment)
-                .map(StepResult::Nonlinear),
+            Procedure::Static(_) | Procedure::Dynamic(_) => {
+                self.linear_cache = None;
+                self.nonlinear_step(index, step, options, mass, on_increment)
+                    .map(StepResult::Nonlinear)
+            }
         }
     }
 

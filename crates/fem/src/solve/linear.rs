@@ -119,7 +119,7 @@ impl Default for Options {
 mod direct;
 mod iterative;
 
-pub use iterative::rigid_body_modes;
+pub use iterative::{rigid_body_modes, LinearCache};
 
 /// Wall time of each phase, seconds.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -158,6 +158,9 @@ pub struct Stats {
     pub residual: f64,
     /// Why the solver that ran is not the one first chosen (empty otherwise).
     pub note: String,
+    /// The iterative solve took the stiffness and multigrid hierarchy of the previous
+    /// linear step (the same stiffness, other loads) instead of building its own.
+    pub hierarchy_reused: bool,
     pub timings: Timings,
 }
 
@@ -438,6 +441,25 @@ pub fn solve_static_from(
     options: &Options,
     start: Option<&[f64]>,
 ) -> Result<StaticSolution, SolveError> {
+    solve_static_reusing(model, step, options, start, &mut None, false)
+}
+
+/// [`solve_static_from`] for a sequence of linear steps of one model: conjugate gradients
+/// take the stiffness and multigrid hierarchy of `cache` (the previous linear step's) when
+/// the prescribed dofs and values are the same, assembling only the right-hand side; with
+/// `keep`, this step's are left in `cache` for the next one (otherwise it is emptied, and
+/// their memory freed before the results are recovered).
+///
+/// # Errors
+/// As [`solve_static`].
+pub fn solve_static_reusing(
+    model: &Model,
+    step: &Step,
+    options: &Options,
+    start: Option<&[f64]>,
+    cache: &mut Option<LinearCache>,
+    keep: bool,
+) -> Result<StaticSolution, SolveError> {
     let dpn = model.dofs_per_node();
     check_elements(model)?;
     let prescribed = prescribed_of(model, step);
@@ -460,10 +482,11 @@ pub fn solve_static_from(
             max_iterations: if auto { AUTO_MAX_ITERATIONS } else { 10_000 },
             ..CgOptions::default()
         };
-        let it = iterative::solve(model, &dofs, &f_ext, &cg_options, start)?;
+        let it = iterative::solve(model, &dofs, &f_ext, &cg_options, start, cache, keep)?;
         if it.outcome.converged {
             solved = Some((it.x, it.stats));
         } else if auto {
+            *cache = None;
             note = format!(
                 "conjugate gradients reached a relative residual of {:.1e} after {} iterations \
                  (target {ITERATIVE_TOLERANCE:.0e}); solved by the direct solver instead",
@@ -479,7 +502,10 @@ pub fn solve_static_from(
     }
     let (x, mut stats) = match solved {
         Some(s) => s,
-        None => direct::solve(model, &mut dofs, &f_ext, options)?,
+        None => {
+            *cache = None;
+            direct::solve(model, &mut dofs, &f_ext, options)?
+        }
     };
     stats.note = note;
 
