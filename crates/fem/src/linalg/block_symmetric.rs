@@ -58,7 +58,7 @@ impl<T: Value, const B: usize> BlockSymmetric<T, B> {
     /// spill vectors would cost more than the triangle saves.
     pub fn from_full(a: &CsrMatrix) -> Option<Self> {
         let n = a.rows;
-        if n % B != 0 || n == 0 || B > 8 {
+        if !n.is_multiple_of(B) || n == 0 || B > 8 {
             return None;
         }
         let nb = n / B;
@@ -76,12 +76,12 @@ impl<T: Value, const B: usize> BlockSymmetric<T, B> {
                 *row = (s + lo, e);
             }
             let len = rows[0].1 - rows[0].0;
-            if len % B != 0 || rows.iter().any(|&(s, e)| e - s != len) {
+            if !len.is_multiple_of(B) || rows.iter().any(|&(s, e)| e - s != len) {
                 return None;
             }
             for k in (0..len).step_by(B) {
                 let c0 = a.col_idx[rows[0].0 + k] as usize;
-                if c0 % B != 0 {
+                if !c0.is_multiple_of(B) {
                     return None;
                 }
                 for &(s, _) in &rows {
