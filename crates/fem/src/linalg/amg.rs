@@ -158,7 +158,17 @@ impl Amg {
                 .iter()
                 .map(|&d| if d > 0.0 { 1.0 / d } else { 0.0 })
                 .collect();
-            let largest = largest_eigenvalue(a, &inv_diag);
+            // On the finest level, the products of the estimate run on the 3 x 3 node
+            // blocks' upper triangle where the matrix has them (made for it and dropped).
+            let blocked = match owned {
+                None => BlockSymmetric::<f64>::from_full(a),
+                Some(_) => None,
+            };
+            let largest = match &blocked {
+                Some(blocked) => largest_eigenvalue(blocked, &inv_diag),
+                None => largest_eigenvalue(a, &inv_diag),
+            };
+            drop(blocked);
             let (xadj, adj) = strength_graph(a, &blocks, options.strength);
             let (agg, n_agg) = aggregate(&xadj, &adj);
             if n_agg * 2 > blocks.len() - 1 {

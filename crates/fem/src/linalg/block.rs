@@ -109,9 +109,9 @@ impl Accumulator {
         }
     }
 
-    /// The block of column `j`, zeroed when first met.
+    /// The slot of column `j`, its block zeroed when first met.
     #[inline(always)]
-    fn block(&mut self, j: u32) -> &mut [f64] {
+    fn slot(&mut self, j: u32) -> usize {
         let mut slot = self.marker[j as usize] as usize;
         if slot == u32::MAX as usize {
             slot = self.cols.len();
@@ -119,6 +119,13 @@ impl Accumulator {
             self.cols.push(j);
             self.values.resize(self.values.len() + self.size, 0.0);
         }
+        slot
+    }
+
+    /// The block of column `j`, zeroed when first met.
+    #[inline(always)]
+    fn block(&mut self, j: u32) -> &mut [f64] {
+        let slot = self.slot(j);
         &mut self.values[slot * self.size..(slot + 1) * self.size]
     }
 
@@ -412,10 +419,17 @@ impl BlockCsr {
             let (mut lens, mut out_cols, mut out_vals) = (Vec::new(), Vec::new(), Vec::new());
             for i in first..last {
                 for (l, eq) in (blocks[i]..blocks[i + 1]).enumerate() {
+                    // Columns are sorted: the entries of one block come one after the
+                    // other, so the block is looked up once per run of them.
+                    let (mut current, mut slot) = (u32::MAX, 0);
                     for p in a.row_ptr[eq]..a.row_ptr[eq + 1] {
                         let col = a.col_idx[p] as usize;
                         let k = of[col];
-                        row.block(k)[l * r + col - blocks[k as usize]] = a.values[p];
+                        if k != current {
+                            current = k;
+                            slot = row.slot(k);
+                        }
+                        row.values[slot * size_a + l * r + col - blocks[k as usize]] = a.values[p];
                     }
                 }
                 for (slot, &k) in row.cols.iter().enumerate() {

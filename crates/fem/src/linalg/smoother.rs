@@ -4,7 +4,7 @@
 use nalgebra::{DMatrix, SymmetricEigen};
 use rayon::prelude::*;
 
-use super::csr::{dot, CsrMatrix, LinearOperator};
+use super::csr::{dot, LinearOperator};
 
 /// Lanczos steps of the eigenvalue estimate.
 const LANCZOS_STEPS: usize = 10;
@@ -15,8 +15,8 @@ const LOWER_RATIO: f64 = 30.0;
 
 /// Largest eigenvalue of D^-1 A (A symmetric positive definite, `inv_diag` = 1 / diag A),
 /// by Lanczos on the symmetric D^-1/2 A D^-1/2 from a fixed start vector.
-pub fn largest_eigenvalue(a: &CsrMatrix, inv_diag: &[f64]) -> f64 {
-    let n = a.rows;
+pub fn largest_eigenvalue(a: &impl LinearOperator, inv_diag: &[f64]) -> f64 {
+    let n = a.size();
     if n == 0 {
         return 1.0;
     }
