@@ -49,11 +49,14 @@ pub fn largest_block(blocks: &[usize]) -> usize {
     blocks.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(0)
 }
 
-/// Block rows computed task by task in parallel, appended in order: `task(first, last)`
-/// returns the lengths, block columns and values of block rows `first..last`.
-fn by_tasks(
+/// Block rows computed task by task in parallel, appended in order: `task(work, first,
+/// last)` returns the lengths, block columns and values of block rows `first..last`;
+/// `work` is made by `init` once per run of tasks on a thread (its accumulators' markers,
+/// as long as the matrix's block columns, are not remade for each task).
+fn by_tasks<S>(
     rows: usize,
-    task: impl Fn(usize, usize) -> (Vec<usize>, Vec<u32>, Vec<f64>) + Sync,
+    init: impl Fn() -> S + Sync,
+    task: impl Fn(&mut S, usize, usize) -> (Vec<usize>, Vec<u32>, Vec<f64>) + Sync,
 ) -> (Vec<usize>, Vec<u32>, Vec<f64>) {
     let starts: Vec<usize> = (0..rows).step_by(BLOCK_ROWS_PER_TASK).collect();
     let mut row_ptr = Vec::with_capacity(rows + 1);
@@ -62,7 +65,9 @@ fn by_tasks(
     for group in starts.chunks(TASKS_PER_GROUP) {
         let parts: Vec<(Vec<usize>, Vec<u32>, Vec<f64>)> = group
             .par_iter()
-            .map(|&s| task(s, (s + BLOCK_ROWS_PER_TASK).min(rows)))
+            .map_init(&init, |work, &s| {
+                task(work, s, (s + BLOCK_ROWS_PER_TASK).min(rows))
+            })
             .collect();
         for (lens, cols, vals) in parts {
             for l in lens {
@@ -327,8 +332,8 @@ impl BlockCsr {
         let rows = row_blocks.len() - 1;
         let cols = col_blocks.len() - 1;
         let col_of = block_of(col_blocks);
-        let (row_ptr, col_idx, values) = by_tasks(rows, |first, last| {
-            let mut acc = Accumulator::new(cols, r * c);
+        let init = || Accumulator::new(cols, r * c);
+        let (row_ptr, col_idx, values) = by_tasks(rows, init, |acc, first, last| {
             let (mut lens, mut out_cols, mut out_vals) = (Vec::new(), Vec::new(), Vec::new());
             for i in first..last {
                 for (l, eq) in (row_blocks[i]..row_blocks[i + 1]).enumerate() {
@@ -413,9 +418,14 @@ impl BlockCsr {
     fn left_multiply_sized(&self, a: &CsrMatrix, blocks: &[usize], r: usize, c: usize) -> BlockCsr {
         let of = block_of(blocks);
         let (size_a, size) = (r * r, r * c);
-        let (row_ptr, col_idx, values) = by_tasks(self.rows, |first, last| {
-            let mut row = Accumulator::new(self.rows, size_a);
-            let mut acc = Accumulator::new(self.cols, size);
+        let init = || {
+            (
+                Accumulator::new(self.rows, size_a),
+                Accumulator::new(self.cols, size),
+            )
+        };
+        let (row_ptr, col_idx, values) = by_tasks(self.rows, init, |work, first, last| {
+            let (row, acc) = work;
             let (mut lens, mut out_cols, mut out_vals) = (Vec::new(), Vec::new(), Vec::new());
             for i in first..last {
                 for (l, eq) in (blocks[i]..blocks[i + 1]).enumerate() {
@@ -496,8 +506,8 @@ impl BlockCsr {
         }
         drop(next);
         let (size_in, size_out) = (r * c, c * c);
-        let (row_ptr, col_idx, values) = by_tasks(self.cols, |first, last| {
-            let mut acc = Accumulator::new(ap.cols, size_out);
+        let init = || Accumulator::new(ap.cols, size_out);
+        let (row_ptr, col_idx, values) = by_tasks(self.cols, init, |acc, first, last| {
             let (mut lens, mut out_cols, mut out_vals) = (Vec::new(), Vec::new(), Vec::new());
             for i in first..last {
                 for &(k, q) in &t_entries[t_ptr[i]..t_ptr[i + 1]] {
