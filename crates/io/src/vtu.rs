@@ -23,7 +23,8 @@ pub enum Encoding {
     #[default]
     Ascii,
     /// Little-endian binary, zlib-compressed, base64 inline (`vtkZLibDataCompressor`,
-    /// `header_type="UInt64"`, one block per array): what ParaView and meshio read fastest.
+    /// `header_type="UInt64"`, blocks of 128 KiB compressed in parallel): what ParaView and
+    /// meshio read fastest.
     Compressed,
 }
 
@@ -266,25 +267,61 @@ fn write_bytes_array(
     writeln!(w, "</DataArray>")
 }
 
-/// VTK's inline compressed form: base64 of the header (one block: count 1, the block size,
-/// the last block's size, the compressed size, as UInt64) followed by base64 of the
-/// zlib-compressed bytes.
+/// Uncompressed bytes per zlib block of the compressed encoding (the blocks are
+/// compressed in parallel).
+const BLOCK_BYTES: usize = 1 << 17;
+
+/// VTK's inline compressed form (`vtkZLibDataCompressor`): base64 of the header (the block
+/// count, the block size, the last block's size, then each block's compressed size, as
+/// UInt64) followed by base64 of the zlib-compressed blocks one after another. Every block
+/// but the last holds [`BLOCK_BYTES`] bytes; an array of at most that size is one block
+/// whose size is the array's.
 fn compressed_base64(bytes: &[u8]) -> io::Result<String> {
     use base64::Engine;
-    let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::new(6));
-    z.write_all(bytes)?;
-    let packed = z.finish()?;
-    let n = bytes.len() as u64;
-    let header: Vec<u8> = if bytes.is_empty() {
-        [0u64, 0, 0].iter().flat_map(|v| v.to_le_bytes()).collect()
-    } else {
-        [1u64, n, n, packed.len() as u64]
-            .iter()
-            .flat_map(|v| v.to_le_bytes())
-            .collect()
-    };
+    use rayon::prelude::*;
     let b64 = base64::engine::general_purpose::STANDARD;
-    Ok(format!("{}{}", b64.encode(header), b64.encode(packed)))
+    if bytes.is_empty() {
+        let header: Vec<u8> = [0u64, 0, 0].iter().flat_map(|v| v.to_le_bytes()).collect();
+        return Ok(b64.encode(header));
+    }
+    let blocks: Vec<Vec<u8>> = bytes
+        .par_chunks(BLOCK_BYTES)
+        .map(|chunk| {
+            let mut z = flate2::write::ZlibEncoder::new(
+                Vec::with_capacity(chunk.len() / 2),
+                flate2::Compression::fast(),
+            );
+            z.write_all(chunk)?;
+            z.finish()
+        })
+        .collect::<io::Result<_>>()?;
+    let n = bytes.len();
+    let count = blocks.len();
+    let block_size = n.min(BLOCK_BYTES);
+    let last = n - (count - 1) * BLOCK_BYTES;
+    let mut header = Vec::with_capacity(8 * (3 + count));
+    for v in [count, block_size, last]
+        .into_iter()
+        .chain(blocks.iter().map(Vec::len))
+    {
+        header.extend_from_slice(&(v as u64).to_le_bytes());
+    }
+    let packed = blocks.concat();
+    drop(blocks);
+    let mut out = b64.encode(header);
+    b64.encode_string(packed, &mut out);
+    Ok(out)
+}
+
+/// The little-endian bytes of `values`, in order.
+fn le_bytes<const K: usize>(values: impl ExactSizeIterator<Item = [f64; K]>) -> Vec<u8> {
+    let mut out = Vec::with_capacity(values.len() * K * 8);
+    for v in values {
+        for x in v {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    out
 }
 
 fn write_array(
@@ -301,16 +338,20 @@ fn write_array(
     };
     let bytes: Vec<u8> = match (encoding, values) {
         (Encoding::Ascii, _) => Vec::new(),
-        (_, Values::Scalars(v)) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
-        (_, Values::Vectors(v)) => v.iter().flatten().flat_map(|x| x.to_le_bytes()).collect(),
-        (_, Values::SymTensors(v)) => v
-            .iter()
-            .flat_map(|&[t11, t22, t33, t12, t13, t23]| {
+        (_, Values::Scalars(v)) => le_bytes(v.iter().map(|&x| [x])),
+        (_, Values::Vectors(v)) => le_bytes(v.iter().copied()),
+        (_, Values::SymTensors(v)) => {
+            le_bytes(v.iter().map(|&[t11, t22, t33, t12, t13, t23]| {
                 [t11, t12, t13, t12, t22, t23, t13, t23, t33]
-            })
-            .flat_map(|x| x.to_le_bytes())
-            .collect(),
-        (_, Values::Integers(v)) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+            }))
+        }
+        (_, Values::Integers(v)) => {
+            let mut out = Vec::with_capacity(v.len() * 8);
+            for x in v.iter() {
+                out.extend_from_slice(&x.to_le_bytes());
+            }
+            out
+        }
     };
     write_bytes_array(
         w,

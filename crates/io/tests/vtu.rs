@@ -308,3 +308,159 @@ fn compressed_arrays_decode_to_the_ascii_values() {
         .collect();
     assert_eq!(back, values);
 }
+
+/// The raw bytes of a compressed `<DataArray>` body, decoded as VTK reads it: the base64
+/// header (block count, block size, last block size, compressed sizes, UInt64) and then
+/// base64 of the zlib blocks one after another. Returns the header too.
+fn decode_compressed(text: &str) -> (Vec<u64>, Vec<u8>) {
+    use base64::Engine;
+    use std::io::Read;
+    let b64 = base64::engine::general_purpose::STANDARD;
+    let first = b64.decode(&text[..32]).unwrap();
+    let count = u64::from_le_bytes(first[..8].try_into().unwrap()) as usize;
+    let header_bytes = 8 * (3 + count);
+    let header_chars = header_bytes.div_ceil(3) * 4;
+    let header: Vec<u64> = b64
+        .decode(&text[..header_chars])
+        .unwrap()
+        .chunks(8)
+        .map(|c| u64::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    assert_eq!(header.len(), 3 + count);
+    let packed = b64.decode(&text[header_chars..]).unwrap();
+    let sizes = &header[3..];
+    assert_eq!(sizes.iter().sum::<u64>(), packed.len() as u64);
+    let (block, last) = (header[1] as usize, header[2] as usize);
+    let mut raw = Vec::new();
+    let mut at = 0;
+    for (i, &c) in sizes.iter().enumerate() {
+        let mut out = Vec::new();
+        flate2::read::ZlibDecoder::new(&packed[at..at + c as usize])
+            .read_to_end(&mut out)
+            .unwrap();
+        // vtkXMLDataParser::FindBlockSize: every block but the last is full; the last holds
+        // the partial size (a full block when that is zero).
+        let expected = if i + 1 < count || last == 0 {
+            block
+        } else {
+            last
+        };
+        assert_eq!(out.len(), expected, "block {i} of {count}");
+        raw.extend_from_slice(&out);
+        at += c as usize;
+    }
+    (header, raw)
+}
+
+/// The bodies of every `<DataArray>`, by name, in file order.
+fn bodies(xml: &str) -> Vec<(String, String, String)> {
+    let mut out = Vec::new();
+    let mut rest = xml;
+    while let Some(start) = rest.find("<DataArray ") {
+        let tag_end = start + rest[start..].find('>').unwrap();
+        let tag = &rest[start..tag_end];
+        let name = tag.split("Name=\"").nth(1).unwrap();
+        let name = name[..name.find('"').unwrap()].to_string();
+        let ty = tag.split("type=\"").nth(1).unwrap();
+        let ty = ty[..ty.find('"').unwrap()].to_string();
+        let body_end = tag_end + rest[tag_end..].find("</DataArray>").unwrap();
+        out.push((name, ty, rest[tag_end + 1..body_end].trim().to_string()));
+        rest = &rest[body_end..];
+    }
+    out
+}
+
+/// Arrays larger than one block are split into several zlib blocks (compressed in
+/// parallel): every array, decoded as VTK reads it, holds exactly the numbers the ASCII
+/// file holds, and the same file is written byte for byte again.
+#[test]
+fn multi_block_arrays_decode_to_the_ascii_values() {
+    use maxillo_io::vtu::{write_vtu_with, Encoding};
+    let kind = ElementType::from_abaqus("C3D8").unwrap();
+    let mesh = maxillo_fem::generate::block(kind, [30, 30, 12], [3.0, 2.0, 1.0]);
+    let np = mesh.num_nodes();
+    let nc = mesh.elements.len();
+    let scalars: Vec<f64> = (0..np).map(|i| (i as f64).sin() * 1e-3).collect();
+    let vectors: Vec<[f64; 3]> = (0..np)
+        .map(|i| [(i as f64).cos(), -(i as f64) * 1e-7, 1.0 / (1.0 + i as f64)])
+        .collect();
+    let tensors: Vec<[f64; 6]> = (0..np)
+        .map(|i| {
+            let x = i as f64;
+            [x, -x, x.sqrt(), 1e-9 * x, x.ln_1p(), (x * 0.1).tan()]
+        })
+        .collect();
+    let ids: Vec<i64> = (0..nc as i64).map(|i| (i * 7919) % 1013 - 500).collect();
+    let point_data = [
+        ("s", Values::Scalars(&scalars)),
+        ("v", Values::Vectors(&vectors)),
+        ("t", Values::SymTensors(&tensors)),
+    ];
+    let cell_data = [("ids", Values::Integers(&ids))];
+    let dir = tempfile::tempdir().unwrap();
+    let (ascii, packed, again) = (
+        dir.path().join("a.vtu"),
+        dir.path().join("c.vtu"),
+        dir.path().join("c2.vtu"),
+    );
+    write_vtu_with(&ascii, &mesh, &point_data, &cell_data, Encoding::Ascii).unwrap();
+    write_vtu_with(
+        &packed,
+        &mesh,
+        &point_data,
+        &cell_data,
+        Encoding::Compressed,
+    )
+    .unwrap();
+    write_vtu_with(&again, &mesh, &point_data, &cell_data, Encoding::Compressed).unwrap();
+    assert_eq!(
+        std::fs::read(&packed).unwrap(),
+        std::fs::read(&again).unwrap()
+    );
+    let ascii = bodies(&std::fs::read_to_string(&ascii).unwrap());
+    let packed = bodies(&std::fs::read_to_string(&packed).unwrap());
+    assert_eq!(ascii.len(), packed.len());
+    let mut several = 0;
+    for ((name, ty, text), (name_c, ty_c, body)) in ascii.iter().zip(&packed) {
+        assert_eq!((name, ty), (name_c, ty_c));
+        let (header, raw) = decode_compressed(body);
+        if header[0] > 1 {
+            several += 1;
+            assert_eq!(header[1], 1 << 17, "{name}");
+        }
+        match ty.as_str() {
+            "Float64" => {
+                let want: Vec<u64> = text
+                    .split_whitespace()
+                    .map(|v| v.parse::<f64>().unwrap().to_bits())
+                    .collect();
+                let got: Vec<u64> = raw
+                    .chunks(8)
+                    .map(|c| f64::from_le_bytes(c.try_into().unwrap()).to_bits())
+                    .collect();
+                assert_eq!(got, want, "{name}");
+            }
+            "Int64" => {
+                let want: Vec<i64> = text
+                    .split_whitespace()
+                    .map(|v| v.parse().unwrap())
+                    .collect();
+                let got: Vec<i64> = raw
+                    .chunks(8)
+                    .map(|c| i64::from_le_bytes(c.try_into().unwrap()))
+                    .collect();
+                assert_eq!(got, want, "{name}");
+            }
+            "UInt8" => {
+                let want: Vec<u8> = text
+                    .split_whitespace()
+                    .map(|v| v.parse().unwrap())
+                    .collect();
+                assert_eq!(raw, want, "{name}");
+            }
+            other => panic!("{other}"),
+        }
+    }
+    // Points, connectivity, the vectors and the tensors span several blocks.
+    assert!(several >= 4, "{several} arrays of several blocks");
+}

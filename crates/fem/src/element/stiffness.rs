@@ -447,7 +447,16 @@ pub fn nodal_strain_stress(
     u: &[f64],
 ) -> Result<Vec<([f64; 6], [f64; 6])>, ElementError> {
     let op = StrainOperator::new(kind, coords, thickness)?;
-    let (_, r) = stiffness_with(&op, kind, d)?;
+    let r = if op.internal_dofs() > 0 {
+        stiffness_with(&op, kind, d)?.1
+    } else {
+        // No internal modes to recover: the stiffness is not needed, only the check of the
+        // Jacobian at its quadrature points that computing it makes.
+        for q in quadrature::stiffness_rule(kind.shape) {
+            point_geometry(kind.shape, coords, q.xi, q.weight, thickness)?;
+        }
+        None
+    };
     let dmat = element_material(kind, d);
     let u = DVector::from_column_slice(u);
     let alpha = r.map(|r| r * &u);
