@@ -206,8 +206,15 @@ const BATCH: usize = 2048;
 /// `element` returns the matrix (ndof x ndof, dof order node by node) and optionally a
 /// vector of element forces, or an error that aborts the assembly.
 ///
+/// The scatter runs in parallel too: each thread owns a range of equations (the columns of
+/// the stored triangle that hold their entries, and their right-hand side) and goes through
+/// every element of the batch in order, adding only into what it owns. Every entry thus
+/// receives the same additions in the same order as a serial scatter: the result is the
+/// same, bit for bit, whatever the number of threads.
+///
 /// # Errors
-/// The first error `element` returns, in element order.
+/// The first error `element` returns, in element order (the elements before it are
+/// assembled).
 pub fn assemble<E, F>(
     mesh: &Mesh,
     dofs: &DofMap,
@@ -222,58 +229,135 @@ where
 {
     values.iter_mut().for_each(|v| *v = 0.0);
     let ne = mesh.elements.len();
+    let mut parts = owned_parts(pattern, values, rhs, rayon::current_num_threads());
     let mut start = 0;
     while start < ne {
         let end = (start + BATCH).min(ne);
-        let mats: Vec<Result<(DMatrix<f64>, Option<Vec<f64>>), E>> =
+        let mut mats: Vec<Result<(DMatrix<f64>, Option<Vec<f64>>), E>> =
             (start..end).into_par_iter().map(&element).collect();
-        for (offset, m) in mats.into_iter().enumerate() {
-            let (k, f) = m?;
-            let e = start + offset;
-            let gdofs = dofs.element_dofs(&mesh.elements[e].nodes);
-            scatter(dofs, pattern, &gdofs, &k, f.as_deref(), values, rhs);
+        let failed = mats.iter().position(Result::is_err);
+        let ok = failed.unwrap_or(mats.len());
+        let done: Vec<(DMatrix<f64>, Option<Vec<f64>>)> = mats
+            .drain(..ok)
+            .map(|m| m.unwrap_or_else(|_| unreachable!("checked above")))
+            .collect();
+        let gdofs: Vec<Vec<usize>> = (start..start + ok)
+            .into_par_iter()
+            .map(|e| dofs.element_dofs(&mesh.elements[e].nodes))
+            .collect();
+        parts.par_iter_mut().for_each(|part| {
+            for ((k, f), g) in done.iter().zip(&gdofs) {
+                part.scatter(dofs, pattern, g, k, f.as_deref());
+            }
+        });
+        if failed.is_some() {
+            if let Some(Err(e)) = mats.into_iter().next() {
+                return Err(e);
+            }
         }
         start = end;
     }
     Ok(())
 }
 
-fn scatter(
-    dofs: &DofMap,
+/// The part of the stiffness and of the right-hand side one thread of the scatter owns:
+/// equations `lo..hi`, the stored columns of those equations (`values[base..]`) and their
+/// right-hand side (`rhs[lo..hi]`).
+struct OwnedPart<'a> {
+    lo: usize,
+    hi: usize,
+    base: usize,
+    values: &'a mut [f64],
+    rhs: &'a mut [f64],
+}
+
+/// Splits the equations into `parts` consecutive ranges of about equal numbers of stored
+/// entries, with their slices of `values` and `rhs`.
+fn owned_parts<'a>(
     pattern: &SymmetricPattern,
-    gdofs: &[usize],
-    k: &DMatrix<f64>,
-    f: Option<&[f64]>,
-    values: &mut [f64],
-    rhs: &mut [f64],
-) {
-    for (q, &gq) in gdofs.iter().enumerate() {
-        match dofs.dofs[gq] {
-            Dof::Free(col) => {
-                if let Some(f) = f {
-                    rhs[col] += f[q];
-                }
-                for (p, &gp) in gdofs.iter().enumerate() {
-                    if let Dof::Free(row) = dofs.dofs[gp] {
-                        if row <= col {
-                            if let Some(pos) = pattern.position(row, col) {
-                                values[pos] += k[(p, q)];
+    values: &'a mut [f64],
+    rhs: &'a mut [f64],
+    parts: usize,
+) -> Vec<OwnedPart<'a>> {
+    let n = pattern.n;
+    let nnz = pattern.nnz();
+    let parts = parts.clamp(1, n.max(1));
+    let mut out = Vec::with_capacity(parts);
+    let (mut values, mut rhs) = (values, rhs);
+    let mut lo = 0;
+    for t in 1..=parts {
+        let hi = if t == parts {
+            n
+        } else {
+            // The first equation whose column starts at or after t / parts of the entries.
+            let target = nnz * t / parts;
+            pattern.col_ptr[..=n]
+                .partition_point(|&p| p < target)
+                .clamp(lo, n)
+        };
+        let (v, v_rest) = values.split_at_mut(pattern.col_ptr[hi] - pattern.col_ptr[lo]);
+        let (r, r_rest) = rhs.split_at_mut(hi - lo);
+        out.push(OwnedPart {
+            lo,
+            hi,
+            base: pattern.col_ptr[lo],
+            values: v,
+            rhs: r,
+        });
+        values = v_rest;
+        rhs = r_rest;
+        lo = hi;
+    }
+    out
+}
+
+impl OwnedPart<'_> {
+    fn owns(&self, eq: usize) -> bool {
+        (self.lo..self.hi).contains(&eq)
+    }
+
+    /// One element's additions into what this part owns, in the serial scatter's order.
+    fn scatter(
+        &mut self,
+        dofs: &DofMap,
+        pattern: &SymmetricPattern,
+        gdofs: &[usize],
+        k: &DMatrix<f64>,
+        f: Option<&[f64]>,
+    ) {
+        for (q, &gq) in gdofs.iter().enumerate() {
+            match dofs.dofs[gq] {
+                Dof::Free(col) => {
+                    if let Some(f) = f {
+                        if self.owns(col) {
+                            self.rhs[col - self.lo] += f[q];
+                        }
+                    }
+                    for (p, &gp) in gdofs.iter().enumerate() {
+                        if let Dof::Free(row) = dofs.dofs[gp] {
+                            // (row, col) is stored in column `row`.
+                            if row <= col && self.owns(row) {
+                                if let Some(pos) = pattern.position(row, col) {
+                                    self.values[pos - self.base] += k[(p, q)];
+                                }
                             }
                         }
                     }
                 }
-            }
-            Dof::Fixed(idx) => {
-                let uc = dofs.fixed[idx].1;
-                if uc != 0.0 {
-                    for (p, &gp) in gdofs.iter().enumerate() {
-                        if let Dof::Free(row) = dofs.dofs[gp] {
-                            rhs[row] -= k[(p, q)] * uc;
+                Dof::Fixed(idx) => {
+                    let uc = dofs.fixed[idx].1;
+                    if uc != 0.0 {
+                        for (p, &gp) in gdofs.iter().enumerate() {
+                            if let Dof::Free(row) = dofs.dofs[gp] {
+                                if self.owns(row) {
+                                    self.rhs[row - self.lo] -= k[(p, q)] * uc;
+                                }
+                            }
                         }
                     }
                 }
+                Dof::Unused => {}
             }
-            Dof::Unused => {}
         }
     }
 }

@@ -8,7 +8,7 @@
 //! out, which no real tissue does. Callers warn when [`SmallStrainCheck::warnings`] is not
 //! empty and suggest a large-deformation (NLGEOM) analysis.
 
-use nalgebra::{Matrix3, SymmetricEigen};
+use nalgebra::Matrix3;
 use rayon::prelude::*;
 
 use crate::element::{shape, stiffness};
@@ -128,8 +128,10 @@ fn element_measures(model: &Model, e: usize, u: &[f64], dpn: usize) -> (f64, f64
         }
         let eps = 0.5 * (h + h.transpose());
         let w = 0.5 * (h - h.transpose());
-        let strain = SymmetricEigen::new(eps)
-            .eigenvalues
+        // The eigenvalues alone (the same values as the full decomposition's, without
+        // accumulating its eigenvectors).
+        let strain = eps
+            .symmetric_eigenvalues()
             .iter()
             .fold(0.0f64, |m, v| m.max(v.abs()));
         let rotation = (w[(0, 1)].powi(2) + w[(0, 2)].powi(2) + w[(1, 2)].powi(2)).sqrt();

@@ -250,10 +250,45 @@ pub fn values(shape: Shape, xi: [f64; 3]) -> Vec<f64> {
 }
 
 /// Shape function values and natural derivatives `dN_a/dxi_j` (j < shape.dim()).
+///
+/// The elements of a mesh ask for the same few points (their quadrature points and nodes)
+/// over and over: each thread keeps the last [`CACHED_POINTS`] points it evaluated and
+/// hands out copies of the very same values.
 pub fn values_and_derivatives(shape: Shape, xi: [f64; 3]) -> (Vec<f64>, Vec<[f64; 3]>) {
-    let n = eval_dual(shape, xi);
-    (
-        n.iter().map(|d| d.v).collect(),
-        n.iter().map(|d| d.d).collect(),
-    )
+    let key = (shape, xi.map(f64::to_bits));
+    CACHE.with(|cache| {
+        let mut cache = cache.borrow_mut();
+        if let Some(hit) = cache.entries.iter().find(|e| e.0 == key) {
+            return (hit.1.clone(), hit.2.clone());
+        }
+        let n = eval_dual(shape, xi);
+        let values: Vec<f64> = n.iter().map(|d| d.v).collect();
+        let derivatives: Vec<[f64; 3]> = n.iter().map(|d| d.d).collect();
+        let entry = (key, values.clone(), derivatives.clone());
+        if cache.entries.len() < CACHED_POINTS {
+            cache.entries.push(entry);
+        } else {
+            let at = cache.next;
+            cache.entries[at] = entry;
+            cache.next = (at + 1) % CACHED_POINTS;
+        }
+        (values, derivatives)
+    })
+}
+
+/// Points each thread keeps evaluated (enough for the stiffness points and the nodes of the
+/// largest shape).
+const CACHED_POINTS: usize = 128;
+
+type CacheKey = (Shape, [u64; 3]);
+
+/// The last points a thread evaluated, replaced oldest first.
+#[derive(Default)]
+struct PointCache {
+    entries: Vec<(CacheKey, Vec<f64>, Vec<[f64; 3]>)>,
+    next: usize,
+}
+
+thread_local! {
+    static CACHE: std::cell::RefCell<PointCache> = std::cell::RefCell::new(PointCache::default());
 }
