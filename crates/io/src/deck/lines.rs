@@ -84,41 +84,62 @@ fn normalize(s: &str) -> String {
 pub(crate) struct DataLine {
     pub loc: Loc,
     pub text: String,
-    pub fields: Vec<String>,
+    /// Where each field (trimmed) lies in `text`: byte offsets start..end.
+    spans: Vec<(u32, u32)>,
     /// The line ended with a comma: its record continues on the next line.
     pub continued: bool,
 }
 
 impl DataLine {
     fn new(raw: RawLine) -> Self {
-        let mut fields: Vec<String> = raw.text.split(',').map(|f| f.trim().to_string()).collect();
-        let continued = fields.len() > 1 && fields.last().is_some_and(|f| f.is_empty());
+        let base = raw.text.as_ptr() as usize;
+        // Lines are at most MAX_LINE_BYTES (1 MiB) long: the offsets fit 32 bits.
+        let mut spans: Vec<(u32, u32)> = raw
+            .text
+            .split(',')
+            .map(|f| {
+                let f = f.trim();
+                let start = f.as_ptr() as usize - base;
+                (start as u32, (start + f.len()) as u32)
+            })
+            .collect();
+        let continued = spans.len() > 1 && spans.last().is_some_and(|&(a, b)| a == b);
         if continued {
-            fields.pop();
+            spans.pop();
         }
         DataLine {
             loc: raw.loc,
             text: raw.text,
-            fields,
+            spans,
             continued,
         }
     }
 
+    /// Number of fields (a trailing empty one after a continuation comma not counted).
+    pub fn field_count(&self) -> usize {
+        self.spans.len()
+    }
+
+    /// The fields, trimmed, empty ones included.
+    pub fn fields(&self) -> impl Iterator<Item = &str> + '_ {
+        self.spans
+            .iter()
+            .map(|&(a, b)| &self.text[a as usize..b as usize])
+    }
+
+    fn field(&self, i: usize) -> Option<&str> {
+        self.spans
+            .get(i)
+            .map(|&(a, b)| &self.text[a as usize..b as usize])
+    }
+
     /// Field `i` (0-based), `None` when absent or empty.
     pub fn get(&self, i: usize) -> Option<&str> {
-        self.fields
-            .get(i)
-            .map(String::as_str)
-            .filter(|f| !f.is_empty())
+        self.field(i).filter(|f| !f.is_empty())
     }
 
     pub fn bad_field(&self, i: usize, expected: &'static str) -> DeckError {
-        bad_field(
-            &self.loc,
-            i,
-            self.fields.get(i).map_or("", String::as_str),
-            expected,
-        )
+        bad_field(&self.loc, i, self.field(i).unwrap_or(""), expected)
     }
 
     /// Field `i` as a finite number.

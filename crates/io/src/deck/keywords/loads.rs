@@ -9,7 +9,7 @@ use maxillo_fem::element::faces::face_count;
 /// One `*BOUNDARY` line: target, 1-based dofs, value.
 fn boundary_line(line: &DataLine) -> Result<(Target, Vec<usize>, f64), DeckError> {
     let target = target(line, "a node or node set")?;
-    if line.fields.len() > 4 {
+    if line.field_count() > 4 {
         return Err(field_count(
             line,
             "at most 4: node, first dof, last dof, value",
@@ -103,7 +103,7 @@ pub(super) fn cload(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
     let dim = closed.mesh.dim();
     for line in data {
         let target = target(line, "a node or node set")?;
-        if line.fields.len() > 3 {
+        if line.field_count() > 3 {
             return Err(field_count(line, "3: node, dof, value"));
         }
         let d = dof(line, 1)?;
@@ -147,7 +147,7 @@ pub(super) fn dload(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
             }
         };
         if kind == "GRAV" {
-            if line.fields.len() != 6 {
+            if line.field_count() != 6 {
                 return Err(field_count(line, "6: element set, GRAV, g, dx, dy, dz"));
             }
             let g = line.f64(2, "a gravity magnitude (a finite number)")?;
@@ -177,7 +177,7 @@ pub(super) fn dload(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
                 note: format!("load type {:?}; maxillo supports Pn and GRAV", kind),
             });
         };
-        if line.fields.len() != 3 {
+        if line.field_count() != 3 {
             return Err(field_count(line, "3: element, Pn, pressure"));
         }
         let value = line.f64(2, "a pressure (a finite number)")?;

@@ -32,7 +32,7 @@ pub(super) fn material(b: &mut Builder, block: &Block) -> Result<(), DeckError> 
 /// supported.
 fn constants(block: &Block, count: usize, expected: &'static str) -> Result<Vec<f64>, DeckError> {
     let data = block.require_data(expected)?;
-    let lines = if data[0].fields.len() >= count || count < 8 {
+    let lines = if data[0].field_count() >= count || count < 8 {
         1
     } else {
         2
@@ -42,7 +42,7 @@ fn constants(block: &Block, count: usize, expected: &'static str) -> Result<Vec<
     }
     let mut values = Vec::new();
     for line in data {
-        for k in 0..line.fields.len() {
+        for k in 0..line.field_count() {
             values.push(line.f64(k, "a finite number")?);
         }
     }

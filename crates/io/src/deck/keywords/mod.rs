@@ -133,7 +133,7 @@ fn field_count(line: &DataLine, expected: &str) -> DeckError {
     DeckError::FieldCount {
         file: line.loc.path(),
         line: line.loc.line,
-        found: line.fields.len(),
+        found: line.field_count(),
         expected: expected.to_string(),
     }
 }

@@ -27,7 +27,7 @@ pub(super) fn node(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
     let nset = set_param(block, "NSET");
     for line in block.require_data("node lines: label, x, y, z")? {
         let label = line.label(0, "a node label (a positive integer)")?;
-        if line.fields.len() > 4 {
+        if line.field_count() > 4 {
             return Err(field_count(line, "at most 4: label, x, y, z"));
         }
         let mut x = [0.0; 3];
@@ -79,11 +79,11 @@ pub(super) fn element(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
         let mut line = first;
         let mut start = 1;
         loop {
-            for k in start..line.fields.len() {
+            for k in start..line.field_count() {
                 nodes.push(line.label(k, "a node label (a positive integer)")?);
             }
             i += 1;
-            let continues = line.continued || line.fields.len() >= MAX_ELEMENT_LINE_FIELDS;
+            let continues = line.continued || line.field_count() >= MAX_ELEMENT_LINE_FIELDS;
             if nodes.len() >= n || !continues || i >= data.len() {
                 break;
             }
@@ -164,7 +164,7 @@ fn set_members(
     let mut named: HashSet<String> = HashSet::new();
     for line in data {
         if generate {
-            if line.fields.len() > 3 {
+            if line.field_count() > 3 {
                 return Err(field_count(line, "3: first, last, increment"));
             }
             let first = line.label(0, "the first label (a positive integer)")?;
@@ -179,7 +179,7 @@ fn set_members(
             out.ranges.insert((first, last, step));
             continue;
         }
-        for (k, field) in line.fields.iter().enumerate() {
+        for (k, field) in line.fields().enumerate() {
             if field.is_empty() {
                 continue;
             }

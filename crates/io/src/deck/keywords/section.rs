@@ -81,7 +81,7 @@ pub(super) fn orientation(b: &mut Builder, block: &Block) -> Result<(), DeckErro
             loc: first.loc.clone(),
         },
         _ => {
-            let o = match first.fields.len() {
+            let o = match first.field_count() {
                 6 => axes_from(first, 0, what)?,
                 9 => {
                     // Points a and b relative to the origin c.
@@ -143,7 +143,7 @@ pub(super) fn distribution(b: &mut Builder, block: &Block) -> Result<(), DeckErr
         "lines: element or element set (empty for the default), a1, a2, a3, b1, b2, b3",
     )?;
     for line in data {
-        if line.fields.len() != 7 {
+        if line.field_count() != 7 {
             return Err(field_count(line, "7: element, a1, a2, a3, b1, b2, b3"));
         }
         let what = format!("distribution {name}");

@@ -56,7 +56,7 @@ pub(super) fn r#static(b: &mut Builder, block: &Block) -> Result<(), DeckError> 
         ..Incrementation::default()
     };
     if let Some(line) = block.data.first() {
-        if line.fields.len() > 4 {
+        if line.field_count() > 4 {
             return Err(field_count(
                 line,
                 "at most 4: initial, total, minimum, maximum",
@@ -101,7 +101,7 @@ pub(super) fn dynamic(b: &mut Builder, block: &Block) -> Result<(), DeckError> {
     }
     let line = block.require_data("a line: initial increment, step time, minimum, maximum")?;
     let line = &line[0];
-    if line.fields.len() > 4 {
+    if line.field_count() > 4 {
         return Err(field_count(
             line,
             "at most 4: initial increment, step time, minimum, maximum",
