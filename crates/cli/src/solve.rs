@@ -202,10 +202,22 @@ pub fn solve_deck(args: &Args) -> Result<summary::SolveSummary> {
     let t = Instant::now();
     let labels = &model.mesh.node_labels;
     if let Some(last) = run.results.last() {
-        let u3 = results::nodal_vectors(last.u(), model.dofs_per_node());
-        maxillo_io::csv::write_displacements(&args.out.join("displacements.csv"), labels, &u3)
-            .with_context(|| "cannot write displacements.csv")?;
-        run.write_result_vtu(&args.out.join("result.vtu"), last)?;
+        // The table and the VTU are written side by side (the table's formatting is serial);
+        // a failure of the table is reported first, as when they were written in turn.
+        let (csv, vtu) = rayon::join(
+            || {
+                let u3 = results::nodal_vectors(last.u(), model.dofs_per_node());
+                maxillo_io::csv::write_displacements(
+                    &args.out.join("displacements.csv"),
+                    labels,
+                    &u3,
+                )
+                .with_context(|| "cannot write displacements.csv")
+            },
+            || run.write_result_vtu(&args.out.join("result.vtu"), last),
+        );
+        csv?;
+        vtu?;
         if run.results.len() > 1 {
             for (i, s) in run.results.iter().enumerate() {
                 run.write_result_vtu(&args.out.join(format!("step-{}.vtu", i + 1)), s)?;
