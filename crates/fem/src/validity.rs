@@ -8,6 +8,8 @@
 //! out, which no real tissue does. Callers warn when [`SmallStrainCheck::warnings`] is not
 //! empty and suggest a large-deformation (NLGEOM) analysis.
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use nalgebra::Matrix3;
 use rayon::prelude::*;
 
@@ -75,11 +77,18 @@ impl SmallStrainCheck {
 
 /// Measures the displacement field `u` (the model's dofs per node) of a small-strain solve.
 /// Elements whose reference geometry is invalid are skipped (the solve has refused them).
+///
+/// Only the largest principal strain and its element are reported, so the eigenvalues are
+/// computed only where they can reach it: a point whose bound on them (see
+/// [`strain_bound`]) is below a principal strain already found, in its element or in any
+/// element (the largest found so far, shared between threads), cannot hold the largest
+/// one. The result is the same whichever elements are reached first.
 pub fn small_strain_check(model: &Model, u: &[f64]) -> SmallStrainCheck {
     let dpn = model.dofs_per_node();
+    let found = AtomicU64::new(0.0f64.to_bits());
     let per_element: Vec<(f64, f64, f64)> = (0..model.mesh.elements.len())
         .into_par_iter()
-        .map(|e| element_measures(model, e, u, dpn))
+        .map(|e| element_measures(model, e, u, dpn, &found))
         .collect();
     let mut check = SmallStrainCheck {
         max_strain: 0.0,
@@ -103,9 +112,31 @@ pub fn small_strain_check(model: &Model, u: &[f64]) -> SmallStrainCheck {
     check
 }
 
+/// An upper bound of the largest absolute eigenvalue of the symmetric `eps` that the
+/// computed eigenvalues cannot exceed: |tr|/3 + sqrt(2/3) |dev|_F (the deviator's
+/// eigenvalues sum to zero, so none exceeds sqrt(2/3) of its norm), widened by 1e-9 of
+/// itself and of |eps|_F, far beyond the rounding of either computation. NaN when `eps`
+/// is not finite (no point is then passed over).
+fn strain_bound(eps: &Matrix3<f64>) -> f64 {
+    let mean = (eps[(0, 0)] + eps[(1, 1)] + eps[(2, 2)]) / 3.0;
+    let mut dev = *eps;
+    for k in 0..3 {
+        dev[(k, k)] -= mean;
+    }
+    let bound = mean.abs() + (2.0f64 / 3.0).sqrt() * dev.norm();
+    bound * (1.0 + 1e-9) + 1e-9 * eps.norm()
+}
+
 /// (largest principal strain, rotation, smallest det(I + H)) over the element's stiffness
-/// points and nodes.
-fn element_measures(model: &Model, e: usize, u: &[f64], dpn: usize) -> (f64, f64, f64) {
+/// points and nodes. The strain is exact when it is at least the largest principal strain
+/// `found` so far in any element, and below that otherwise.
+fn element_measures(
+    model: &Model,
+    e: usize,
+    u: &[f64],
+    dpn: usize,
+    found: &AtomicU64,
+) -> (f64, f64, f64) {
     let el = &model.mesh.elements[e];
     let shape_ = el.kind.shape;
     let coords = model.mesh.element_coords(e);
@@ -114,6 +145,7 @@ fn element_measures(model: &Model, e: usize, u: &[f64], dpn: usize) -> (f64, f64
         .map(|q| q.xi)
         .chain(shape::node_coords(shape_));
     let mut out = (0.0f64, 0.0f64, f64::INFINITY);
+    let mut strains: Vec<(f64, Matrix3<f64>)> = Vec::new();
     for xi in points {
         let Ok(g) = stiffness::point_geometry(shape_, &coords, xi, 1.0, 1.0) else {
             return (0.0, 0.0, 1.0);
@@ -128,15 +160,27 @@ fn element_measures(model: &Model, e: usize, u: &[f64], dpn: usize) -> (f64, f64
         }
         let eps = 0.5 * (h + h.transpose());
         let w = 0.5 * (h - h.transpose());
+        let rotation = (w[(0, 1)].powi(2) + w[(0, 2)].powi(2) + w[(1, 2)].powi(2)).sqrt();
+        let det = (Matrix3::identity() + h).determinant();
+        out = (out.0, out.1.max(rotation), out.2.min(det));
+        strains.push((strain_bound(&eps), eps));
+    }
+    // Largest bound first: the first eigenvalues computed are then likely the largest.
+    strains.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for (bound, eps) in &strains {
+        let best = out.0.max(f64::from_bits(found.load(Ordering::Relaxed)));
+        if *bound < best {
+            continue;
+        }
         // The eigenvalues alone (the same values as the full decomposition's, without
         // accumulating its eigenvectors).
         let strain = eps
             .symmetric_eigenvalues()
             .iter()
             .fold(0.0f64, |m, v| m.max(v.abs()));
-        let rotation = (w[(0, 1)].powi(2) + w[(0, 2)].powi(2) + w[(1, 2)].powi(2)).sqrt();
-        let det = (Matrix3::identity() + h).determinant();
-        out = (out.0.max(strain), out.1.max(rotation), out.2.min(det));
+        out.0 = out.0.max(strain);
     }
+    // Non-negative floats order as their bits do.
+    found.fetch_max(out.0.to_bits(), Ordering::Relaxed);
     out
 }
