@@ -206,7 +206,7 @@ const BATCH: usize = 2048;
 /// `element` returns the matrix (ndof x ndof, dof order node by node) and optionally a
 /// vector of element forces, or an error that aborts the assembly.
 ///
-/// The scatter runs in parallel too: each thread owns a range of equations (the columns of
+/// The scatter runs in parallel too: each thread owns blocks of equations (the columns of
 /// the stored triangle that hold their entries, and their right-hand side) and goes through
 /// every element of the batch in order, adding only into what it owns. Every entry thus
 /// receives the same additions in the same order as a serial scatter: the result is the
@@ -241,12 +241,17 @@ where
             .drain(..ok)
             .map(|m| m.unwrap_or_else(|_| unreachable!("checked above")))
             .collect();
-        let gdofs: Vec<Vec<usize>> = (start..start + ok)
+        let eqs: Vec<Vec<Dof>> = (start..start + ok)
             .into_par_iter()
-            .map(|e| dofs.element_dofs(&mesh.elements[e].nodes))
+            .map(|e| {
+                dofs.element_dofs(&mesh.elements[e].nodes)
+                    .into_iter()
+                    .map(|g| dofs.dofs[g])
+                    .collect()
+            })
             .collect();
         parts.par_iter_mut().for_each(|part| {
-            for ((k, f), g) in done.iter().zip(&gdofs) {
+            for ((k, f), g) in done.iter().zip(&eqs) {
                 part.scatter(dofs, pattern, g, k, f.as_deref());
             }
         });
@@ -260,19 +265,29 @@ where
     Ok(())
 }
 
-/// The part of the stiffness and of the right-hand side one thread of the scatter owns:
-/// equations `lo..hi`, the stored columns of those equations (`values[base..]`) and their
-/// right-hand side (`rhs[lo..hi]`).
-struct OwnedPart<'a> {
+/// Equations per block of the scatter's ownership; the blocks go to the threads in turn, so
+/// the equations of any run of neighbouring elements are shared among all threads.
+const OWNED_BLOCK: usize = 96;
+
+/// One block of equations `lo..lo + OWNED_BLOCK`: their stored columns (`values`, from
+/// `base` in the whole value array) and their right-hand side.
+struct OwnedBlock<'a> {
     lo: usize,
-    hi: usize,
     base: usize,
     values: &'a mut [f64],
     rhs: &'a mut [f64],
 }
 
-/// Splits the equations into `parts` consecutive ranges of about equal numbers of stored
-/// entries, with their slices of `values` and `rhs`.
+/// What one thread of the scatter owns: every `parts`-th block of equations from block
+/// `index`.
+struct OwnedPart<'a> {
+    index: usize,
+    parts: usize,
+    blocks: Vec<OwnedBlock<'a>>,
+}
+
+/// Splits the equations into blocks of [`OWNED_BLOCK`] with their slices of `values` and
+/// `rhs`, dealt to `parts` owners in turn.
 fn owned_parts<'a>(
     pattern: &SymmetricPattern,
     values: &'a mut [f64],
@@ -280,26 +295,23 @@ fn owned_parts<'a>(
     parts: usize,
 ) -> Vec<OwnedPart<'a>> {
     let n = pattern.n;
-    let nnz = pattern.nnz();
-    let parts = parts.clamp(1, n.max(1));
-    let mut out = Vec::with_capacity(parts);
+    let parts = parts.max(1);
+    let mut out: Vec<OwnedPart<'a>> = (0..parts)
+        .map(|index| OwnedPart {
+            index,
+            parts,
+            blocks: Vec::new(),
+        })
+        .collect();
     let (mut values, mut rhs) = (values, rhs);
     let mut lo = 0;
-    for t in 1..=parts {
-        let hi = if t == parts {
-            n
-        } else {
-            // The first equation whose column starts at or after t / parts of the entries.
-            let target = nnz * t / parts;
-            pattern.col_ptr[..=n]
-                .partition_point(|&p| p < target)
-                .clamp(lo, n)
-        };
+    let mut block = 0;
+    while lo < n {
+        let hi = (lo + OWNED_BLOCK).min(n);
         let (v, v_rest) = values.split_at_mut(pattern.col_ptr[hi] - pattern.col_ptr[lo]);
         let (r, r_rest) = rhs.split_at_mut(hi - lo);
-        out.push(OwnedPart {
+        out[block % parts].blocks.push(OwnedBlock {
             lo,
-            hi,
             base: pattern.col_ptr[lo],
             values: v,
             rhs: r,
@@ -307,38 +319,48 @@ fn owned_parts<'a>(
         values = v_rest;
         rhs = r_rest;
         lo = hi;
+        block += 1;
     }
     out
 }
 
-impl OwnedPart<'_> {
-    fn owns(&self, eq: usize) -> bool {
-        (self.lo..self.hi).contains(&eq)
+impl<'a> OwnedPart<'a> {
+    /// The block holding equation `eq` when this part owns it.
+    fn block(&mut self, eq: usize) -> Option<&mut OwnedBlock<'a>> {
+        let b = eq / OWNED_BLOCK;
+        if b % self.parts == self.index {
+            self.blocks.get_mut(b / self.parts)
+        } else {
+            None
+        }
     }
 
-    /// One element's additions into what this part owns, in the serial scatter's order.
+    /// One element's additions into what this part owns, in the serial scatter's order;
+    /// `eqs` are the kinds of the element's dofs (node by node).
     fn scatter(
         &mut self,
         dofs: &DofMap,
         pattern: &SymmetricPattern,
-        gdofs: &[usize],
+        eqs: &[Dof],
         k: &DMatrix<f64>,
         f: Option<&[f64]>,
     ) {
-        for (q, &gq) in gdofs.iter().enumerate() {
-            match dofs.dofs[gq] {
+        for (q, &dq) in eqs.iter().enumerate() {
+            match dq {
                 Dof::Free(col) => {
                     if let Some(f) = f {
-                        if self.owns(col) {
-                            self.rhs[col - self.lo] += f[q];
+                        if let Some(b) = self.block(col) {
+                            b.rhs[col - b.lo] += f[q];
                         }
                     }
-                    for (p, &gp) in gdofs.iter().enumerate() {
-                        if let Dof::Free(row) = dofs.dofs[gp] {
+                    for (p, &dp) in eqs.iter().enumerate() {
+                        if let Dof::Free(row) = dp {
                             // (row, col) is stored in column `row`.
-                            if row <= col && self.owns(row) {
-                                if let Some(pos) = pattern.position(row, col) {
-                                    self.values[pos - self.base] += k[(p, q)];
+                            if row <= col {
+                                if let Some(b) = self.block(row) {
+                                    if let Some(pos) = pattern.position(row, col) {
+                                        b.values[pos - b.base] += k[(p, q)];
+                                    }
                                 }
                             }
                         }
@@ -347,10 +369,10 @@ impl OwnedPart<'_> {
                 Dof::Fixed(idx) => {
                     let uc = dofs.fixed[idx].1;
                     if uc != 0.0 {
-                        for (p, &gp) in gdofs.iter().enumerate() {
-                            if let Dof::Free(row) = dofs.dofs[gp] {
-                                if self.owns(row) {
-                                    self.rhs[row - self.lo] -= k[(p, q)] * uc;
+                        for (p, &dp) in eqs.iter().enumerate() {
+                            if let Dof::Free(row) = dp {
+                                if let Some(b) = self.block(row) {
+                                    b.rhs[row - b.lo] -= k[(p, q)] * uc;
                                 }
                             }
                         }
