@@ -206,11 +206,8 @@ const BATCH: usize = 2048;
 /// `element` returns the matrix (ndof x ndof, dof order node by node) and optionally a
 /// vector of element forces, or an error that aborts the assembly.
 ///
-/// The scatter runs in parallel too: each thread owns blocks of equations (the columns of
-/// the stored triangle that hold their entries, and their right-hand side) and goes through
-/// every element of the batch in order, adding only into what it owns. Every entry thus
-/// receives the same additions in the same order as a serial scatter: the result is the
-/// same, bit for bit, whatever the number of threads.
+/// While one batch is scattered (serially, in element order), the next one is computed on
+/// the other threads.
 ///
 /// # Errors
 /// The first error `element` returns, in element order (the elements before it are
@@ -227,159 +224,72 @@ where
     E: Send,
     F: Fn(usize) -> Result<(DMatrix<f64>, Option<Vec<f64>>), E> + Sync,
 {
+    type Batch<E> = (usize, Vec<Result<(DMatrix<f64>, Option<Vec<f64>>), E>>);
     values.iter_mut().for_each(|v| *v = 0.0);
     let ne = mesh.elements.len();
-    let mut parts = owned_parts(pattern, values, rhs, rayon::current_num_threads());
-    let mut start = 0;
-    while start < ne {
-        let end = (start + BATCH).min(ne);
-        let mut mats: Vec<Result<(DMatrix<f64>, Option<Vec<f64>>), E>> =
-            (start..end).into_par_iter().map(&element).collect();
-        let failed = mats.iter().position(Result::is_err);
-        let ok = failed.unwrap_or(mats.len());
-        let done: Vec<(DMatrix<f64>, Option<Vec<f64>>)> = mats
-            .drain(..ok)
-            .map(|m| m.unwrap_or_else(|_| unreachable!("checked above")))
-            .collect();
-        let eqs: Vec<Vec<Dof>> = (start..start + ok)
-            .into_par_iter()
-            .map(|e| {
-                dofs.element_dofs(&mesh.elements[e].nodes)
-                    .into_iter()
-                    .map(|g| dofs.dofs[g])
-                    .collect()
-            })
-            .collect();
-        parts.par_iter_mut().for_each(|part| {
-            for ((k, f), g) in done.iter().zip(&eqs) {
-                part.scatter(dofs, pattern, g, k, f.as_deref());
-            }
-        });
-        if failed.is_some() {
-            if let Some(Err(e)) = mats.into_iter().next() {
-                return Err(e);
-            }
-        }
-        start = end;
+    let compute = |start: usize| -> Option<Batch<E>> {
+        (start < ne).then(|| {
+            let end = (start + BATCH).min(ne);
+            (start, (start..end).into_par_iter().map(&element).collect())
+        })
+    };
+    let mut pending = compute(0);
+    while let Some((start, mats)) = pending.take() {
+        let next = start + mats.len();
+        let (scattered, computed) = rayon::join(
+            || -> Result<(), E> {
+                for (offset, m) in mats.into_iter().enumerate() {
+                    let (k, f) = m?;
+                    let e = start + offset;
+                    let gdofs = dofs.element_dofs(&mesh.elements[e].nodes);
+                    scatter(dofs, pattern, &gdofs, &k, f.as_deref(), values, rhs);
+                }
+                Ok(())
+            },
+            || compute(next),
+        );
+        scattered?;
+        pending = computed;
     }
     Ok(())
 }
 
-/// Equations per block of the scatter's ownership; the blocks go to the threads in turn, so
-/// the equations of any run of neighbouring elements are shared among all threads.
-const OWNED_BLOCK: usize = 96;
-
-/// One block of equations `lo..lo + OWNED_BLOCK`: their stored columns (`values`, from
-/// `base` in the whole value array) and their right-hand side.
-struct OwnedBlock<'a> {
-    lo: usize,
-    base: usize,
-    values: &'a mut [f64],
-    rhs: &'a mut [f64],
-}
-
-/// What one thread of the scatter owns: every `parts`-th block of equations from block
-/// `index`.
-struct OwnedPart<'a> {
-    index: usize,
-    parts: usize,
-    blocks: Vec<OwnedBlock<'a>>,
-}
-
-/// Splits the equations into blocks of [`OWNED_BLOCK`] with their slices of `values` and
-/// `rhs`, dealt to `parts` owners in turn.
-fn owned_parts<'a>(
+fn scatter(
+    dofs: &DofMap,
     pattern: &SymmetricPattern,
-    values: &'a mut [f64],
-    rhs: &'a mut [f64],
-    parts: usize,
-) -> Vec<OwnedPart<'a>> {
-    let n = pattern.n;
-    let parts = parts.max(1);
-    let mut out: Vec<OwnedPart<'a>> = (0..parts)
-        .map(|index| OwnedPart {
-            index,
-            parts,
-            blocks: Vec::new(),
-        })
-        .collect();
-    let (mut values, mut rhs) = (values, rhs);
-    let mut lo = 0;
-    let mut block = 0;
-    while lo < n {
-        let hi = (lo + OWNED_BLOCK).min(n);
-        let (v, v_rest) = values.split_at_mut(pattern.col_ptr[hi] - pattern.col_ptr[lo]);
-        let (r, r_rest) = rhs.split_at_mut(hi - lo);
-        out[block % parts].blocks.push(OwnedBlock {
-            lo,
-            base: pattern.col_ptr[lo],
-            values: v,
-            rhs: r,
-        });
-        values = v_rest;
-        rhs = r_rest;
-        lo = hi;
-        block += 1;
-    }
-    out
-}
-
-impl<'a> OwnedPart<'a> {
-    /// The block holding equation `eq` when this part owns it.
-    fn block(&mut self, eq: usize) -> Option<&mut OwnedBlock<'a>> {
-        let b = eq / OWNED_BLOCK;
-        if b % self.parts == self.index {
-            self.blocks.get_mut(b / self.parts)
-        } else {
-            None
-        }
-    }
-
-    /// One element's additions into what this part owns, in the serial scatter's order;
-    /// `eqs` are the kinds of the element's dofs (node by node).
-    fn scatter(
-        &mut self,
-        dofs: &DofMap,
-        pattern: &SymmetricPattern,
-        eqs: &[Dof],
-        k: &DMatrix<f64>,
-        f: Option<&[f64]>,
-    ) {
-        for (q, &dq) in eqs.iter().enumerate() {
-            match dq {
-                Dof::Free(col) => {
-                    if let Some(f) = f {
-                        if let Some(b) = self.block(col) {
-                            b.rhs[col - b.lo] += f[q];
-                        }
-                    }
-                    for (p, &dp) in eqs.iter().enumerate() {
-                        if let Dof::Free(row) = dp {
-                            // (row, col) is stored in column `row`.
-                            if row <= col {
-                                if let Some(b) = self.block(row) {
-                                    if let Some(pos) = pattern.position(row, col) {
-                                        b.values[pos - b.base] += k[(p, q)];
-                                    }
-                                }
+    gdofs: &[usize],
+    k: &DMatrix<f64>,
+    f: Option<&[f64]>,
+    values: &mut [f64],
+    rhs: &mut [f64],
+) {
+    for (q, &gq) in gdofs.iter().enumerate() {
+        match dofs.dofs[gq] {
+            Dof::Free(col) => {
+                if let Some(f) = f {
+                    rhs[col] += f[q];
+                }
+                for (p, &gp) in gdofs.iter().enumerate() {
+                    if let Dof::Free(row) = dofs.dofs[gp] {
+                        if row <= col {
+                            if let Some(pos) = pattern.position(row, col) {
+                                values[pos] += k[(p, q)];
                             }
                         }
                     }
                 }
-                Dof::Fixed(idx) => {
-                    let uc = dofs.fixed[idx].1;
-                    if uc != 0.0 {
-                        for (p, &dp) in eqs.iter().enumerate() {
-                            if let Dof::Free(row) = dp {
-                                if let Some(b) = self.block(row) {
-                                    b.rhs[row - b.lo] -= k[(p, q)] * uc;
-                                }
-                            }
-                        }
-                    }
-                }
-                Dof::Unused => {}
             }
+            Dof::Fixed(idx) => {
+                let uc = dofs.fixed[idx].1;
+                if uc != 0.0 {
+                    for (p, &gp) in gdofs.iter().enumerate() {
+                        if let Dof::Free(row) = dofs.dofs[gp] {
+                            rhs[row] -= k[(p, q)] * uc;
+                        }
+                    }
+                }
+            }
+            Dof::Unused => {}
         }
     }
 }
