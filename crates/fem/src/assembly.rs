@@ -206,12 +206,8 @@ const BATCH: usize = 2048;
 /// `element` returns the matrix (ndof x ndof, dof order node by node) and optionally a
 /// vector of element forces, or an error that aborts the assembly.
 ///
-/// While one batch is scattered (serially, in element order), the next one is computed on
-/// the other threads.
-///
 /// # Errors
-/// The first error `element` returns, in element order (the elements before it are
-/// assembled).
+/// The first error `element` returns, in element order.
 pub fn assemble<E, F>(
     mesh: &Mesh,
     dofs: &DofMap,
@@ -224,32 +220,20 @@ where
     E: Send,
     F: Fn(usize) -> Result<(DMatrix<f64>, Option<Vec<f64>>), E> + Sync,
 {
-    type Batch<E> = (usize, Vec<Result<(DMatrix<f64>, Option<Vec<f64>>), E>>);
     values.iter_mut().for_each(|v| *v = 0.0);
     let ne = mesh.elements.len();
-    let compute = |start: usize| -> Option<Batch<E>> {
-        (start < ne).then(|| {
-            let end = (start + BATCH).min(ne);
-            (start, (start..end).into_par_iter().map(&element).collect())
-        })
-    };
-    let mut pending = compute(0);
-    while let Some((start, mats)) = pending.take() {
-        let next = start + mats.len();
-        let (scattered, computed) = rayon::join(
-            || -> Result<(), E> {
-                for (offset, m) in mats.into_iter().enumerate() {
-                    let (k, f) = m?;
-                    let e = start + offset;
-                    let gdofs = dofs.element_dofs(&mesh.elements[e].nodes);
-                    scatter(dofs, pattern, &gdofs, &k, f.as_deref(), values, rhs);
-                }
-                Ok(())
-            },
-            || compute(next),
-        );
-        scattered?;
-        pending = computed;
+    let mut start = 0;
+    while start < ne {
+        let end = (start + BATCH).min(ne);
+        let mats: Vec<Result<(DMatrix<f64>, Option<Vec<f64>>), E>> =
+            (start..end).into_par_iter().map(&element).collect();
+        for (offset, m) in mats.into_iter().enumerate() {
+            let (k, f) = m?;
+            let e = start + offset;
+            let gdofs = dofs.element_dofs(&mesh.elements[e].nodes);
+            scatter(dofs, pattern, &gdofs, &k, f.as_deref(), values, rhs);
+        }
+        start = end;
     }
     Ok(())
 }
