@@ -80,7 +80,7 @@ pub fn install_interrupt_handler() {
     let _ = ctrlc::set_handler(|| {
         if let Ok(dirs) = ACTIVE.lock() {
             for d in dirs.iter() {
-                let _ = fs::remove_dir_all(d);
+                remove_while_written(d);
             }
         }
         let phase = PHASE.lock().map(|p| p.clone()).unwrap_or_default();
@@ -91,6 +91,27 @@ pub fn install_interrupt_handler() {
         }
         std::process::exit(130);
     });
+}
+
+/// Removes a staging folder that other threads may still be writing into: it is first
+/// renamed out of their way (their next file then fails instead of landing in a folder being
+/// removed, which made the removal fail), then removed, and the name is removed again
+/// should a writer have made it anew meanwhile.
+fn remove_while_written(dir: &Path) {
+    let moved = sibling(dir, "removed");
+    let target = if fs::rename(dir, &moved).is_ok() {
+        moved
+    } else {
+        dir.to_path_buf()
+    };
+    for path in [target.as_path(), dir] {
+        for _ in 0..50 {
+            if fs::remove_dir_all(path).is_ok() || !path.exists() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+    }
 }
 
 /// A unique hidden name beside `path`: `.NAME.maxillo-KIND-PID-N`.
