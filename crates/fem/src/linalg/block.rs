@@ -17,7 +17,7 @@ use super::csr::CsrMatrix;
 /// Block rows per parallel task.
 const BLOCK_ROWS_PER_TASK: usize = 128;
 /// Tasks computed together before their parts are appended to the result.
-const TASKS_PER_GROUP: usize = 32;
+pub(super) const TASKS_PER_GROUP: usize = 32;
 
 /// A sparse matrix of dense `r` x `c` blocks, each stored by rows; block columns sorted
 /// within each block row.
@@ -58,16 +58,26 @@ fn by_tasks<S>(
     init: impl Fn() -> S + Sync,
     task: impl Fn(&mut S, usize, usize) -> (Vec<usize>, Vec<u32>, Vec<f64>) + Sync,
 ) -> (Vec<usize>, Vec<u32>, Vec<f64>) {
-    let starts: Vec<usize> = (0..rows).step_by(BLOCK_ROWS_PER_TASK).collect();
+    rows_by_tasks(rows, BLOCK_ROWS_PER_TASK, init, task)
+}
+
+/// [`by_tasks`] with `per_task` rows a task (scalar or block rows); [`TASKS_PER_GROUP`]
+/// tasks are computed together, so their own buffers never hold more than one group
+/// beside the result.
+pub(super) fn rows_by_tasks<S>(
+    rows: usize,
+    per_task: usize,
+    init: impl Fn() -> S + Sync,
+    task: impl Fn(&mut S, usize, usize) -> (Vec<usize>, Vec<u32>, Vec<f64>) + Sync,
+) -> (Vec<usize>, Vec<u32>, Vec<f64>) {
+    let starts: Vec<usize> = (0..rows).step_by(per_task).collect();
     let mut row_ptr = Vec::with_capacity(rows + 1);
     row_ptr.push(0);
     let (mut col_idx, mut values) = (Vec::new(), Vec::new());
     for group in starts.chunks(TASKS_PER_GROUP) {
         let parts: Vec<(Vec<usize>, Vec<u32>, Vec<f64>)> = group
             .par_iter()
-            .map_init(&init, |work, &s| {
-                task(work, s, (s + BLOCK_ROWS_PER_TASK).min(rows))
-            })
+            .map_init(&init, |work, &s| task(work, s, (s + per_task).min(rows)))
             .collect();
         for (lens, cols, vals) in parts {
             for l in lens {

@@ -15,9 +15,7 @@
 use rayon::prelude::*;
 
 use super::csr::{CsrMatrix, LinearOperator};
-
-/// Fixed block-row ranges of the product.
-const CHUNKS: usize = 32;
+use super::symmetric::CHUNKS;
 
 /// A stored value: double or single precision.
 pub trait Value: Copy + Send + Sync + Into<f64> + 'static {
@@ -102,18 +100,7 @@ impl<T: Value, const B: usize> BlockSymmetric<T, B> {
             }
             row_ptr.push(col_idx.len());
         }
-        let per = nb.div_ceil(CHUNKS).max(1);
-        let bounds: Vec<usize> = (0..=CHUNKS).map(|c| (c * per).min(nb)).collect();
-        let spill: Vec<usize> = (0..CHUNKS)
-            .map(|c| {
-                let end = bounds[c + 1];
-                (bounds[c]..end)
-                    .filter_map(|i| col_idx[row_ptr[i]..row_ptr[i + 1]].last())
-                    .map(|&j| (j as usize + 1).saturating_sub(end))
-                    .max()
-                    .unwrap_or(0)
-            })
-            .collect();
+        let (bounds, spill) = super::symmetric::row_ranges(nb, &row_ptr, &col_idx);
         // Each spill vector (B values a block) is written and read once per product; the
         // triangle saves the strictly lower blocks (B^2 values and an index each).
         let spilled: usize = spill.iter().sum();

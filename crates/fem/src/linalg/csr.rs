@@ -14,8 +14,6 @@ const ROWS_PER_TASK: usize = 512;
 const ENTRIES_PER_TASK: usize = 8192;
 /// Fixed row ranges of [`CsrMatrix::mul_transpose_into`].
 const TRANSPOSE_CHUNKS: usize = 8;
-/// Row chunks of [`CsrMatrix::multiply`] computed together.
-const CHUNKS_PER_GROUP: usize = 32;
 
 /// What conjugate gradients and the smoothers need of a square matrix.
 pub trait LinearOperator: Sync {
@@ -235,36 +233,19 @@ impl CsrMatrix {
     }
 
     /// The product A B (Gustavson's row-by-row algorithm, rows in parallel). The row
-    /// chunks are computed [`CHUNKS_PER_GROUP`] at a time and appended to the result, so
-    /// the chunks' own buffers never hold more than one group beside it.
+    /// chunks are computed [`super::block::TASKS_PER_GROUP`] at a time and appended to the
+    /// result, so the chunks' own buffers never hold more than one group beside it.
     ///
     /// # Panics
     /// If the inner dimensions differ.
     pub fn multiply(&self, b: &CsrMatrix) -> CsrMatrix {
         assert_eq!(self.cols, b.rows);
-        let starts: Vec<usize> = (0..self.rows).step_by(ROWS_PER_TASK).collect();
-        let mut row_ptr = Vec::with_capacity(self.rows + 1);
-        row_ptr.push(0);
-        let mut col_idx: Vec<u32> = Vec::new();
-        let mut values: Vec<f64> = Vec::new();
-        for group in starts.chunks(CHUNKS_PER_GROUP) {
-            let parts: Vec<(Vec<usize>, Vec<u32>, Vec<f64>)> = group
-                .par_iter()
-                .map_init(
-                    || vec![usize::MAX; b.cols],
-                    |marker, &start| self.multiply_rows(b, marker, start),
-                )
-                .collect();
-            for (lens, cols, vals) in parts {
-                for l in lens {
-                    row_ptr.push(row_ptr.last().copied().unwrap_or(0) + l);
-                }
-                col_idx.extend_from_slice(&cols);
-                values.extend_from_slice(&vals);
-            }
-        }
-        col_idx.shrink_to_fit();
-        values.shrink_to_fit();
+        let (row_ptr, col_idx, values) = super::block::rows_by_tasks(
+            self.rows,
+            ROWS_PER_TASK,
+            || vec![usize::MAX; b.cols],
+            |marker, start, _| self.multiply_rows(b, marker, start),
+        );
         CsrMatrix {
             rows: self.rows,
             cols: b.cols,
@@ -473,7 +454,10 @@ mod tests {
     #[test]
     fn grouped_product_matches_the_dense_product() {
         // More rows than one group of chunks, so the groups are appended.
-        let a = sample(ROWS_PER_TASK * CHUNKS_PER_GROUP + 777, 40);
+        let a = sample(
+            ROWS_PER_TASK * super::super::block::TASKS_PER_GROUP + 777,
+            40,
+        );
         let b = sample(40, 25);
         let c = a.multiply(&b);
         assert_eq!(c.rows, a.rows);

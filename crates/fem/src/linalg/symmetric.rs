@@ -12,8 +12,27 @@ use rayon::prelude::*;
 
 use super::csr::{CsrMatrix, LinearOperator};
 
-/// Fixed row ranges of the product.
-const CHUNKS: usize = 32;
+/// Fixed row ranges of the product (block rows for [`super::block_symmetric`]).
+pub(super) const CHUNKS: usize = 32;
+
+/// The [`CHUNKS`] row ranges of an upper triangle with `n` rows (`row_ptr`, `col_idx`, by
+/// row or by block row) and, for each, how many rows past its end its last columns reach
+/// (the length of its spill vector, in rows).
+pub(super) fn row_ranges(n: usize, row_ptr: &[usize], col_idx: &[u32]) -> (Vec<usize>, Vec<usize>) {
+    let per = n.div_ceil(CHUNKS).max(1);
+    let bounds: Vec<usize> = (0..=CHUNKS).map(|c| (c * per).min(n)).collect();
+    let spill = (0..CHUNKS)
+        .map(|c| {
+            let end = bounds[c + 1];
+            (bounds[c]..end)
+                .filter_map(|i| col_idx[row_ptr[i]..row_ptr[i + 1]].last())
+                .map(|&j| (j as usize + 1).saturating_sub(end))
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    (bounds, spill)
+}
 
 /// The upper triangle (diagonal included) of a symmetric matrix, by rows; column indices
 /// sorted within each row, the diagonal first.
@@ -46,18 +65,7 @@ impl SymmetricCsr {
             values.extend_from_slice(&a.values[s + lo..e]);
             row_ptr.push(col_idx.len());
         }
-        let per = n.div_ceil(CHUNKS).max(1);
-        let bounds: Vec<usize> = (0..=CHUNKS).map(|c| (c * per).min(n)).collect();
-        let spill: Vec<usize> = (0..CHUNKS)
-            .map(|c| {
-                let end = bounds[c + 1];
-                (bounds[c]..end)
-                    .filter_map(|i| col_idx[row_ptr[i]..row_ptr[i + 1]].last())
-                    .map(|&j| (j as usize + 1).saturating_sub(end))
-                    .max()
-                    .unwrap_or(0)
-            })
-            .collect();
+        let (bounds, spill) = row_ranges(n, &row_ptr, &col_idx);
         // Each spill vector is written and read once per product; the triangle saves the
         // strictly lower half of the entries (12 bytes each) per product.
         let spilled: usize = spill.iter().sum();
