@@ -451,18 +451,24 @@ struct SlaveState {
     lambda: f64,
     active: bool,
     gap: f64,
-    /// The normal of the frame before `frame`: a node whose closest point comes back to
-    /// it alternates between two facets of a concave corner.
-    before: Option<[f64; 3]>,
+    /// The normals of the last [`HISTORY`] frames before `frame`, newest last: a node
+    /// whose closest point comes back to one of them cycles between the facets of a
+    /// concave corner.
+    before: Vec<[f64; 3]>,
     held: Vec<Held>,
 }
 
-/// Normals this close (cosine) are one plane's.
-const SAME_NORMAL: f64 = 1.0 - 1e-9;
+/// Normals this close (cosine, about 2.6 degrees) are one plane's: at an edge or a vertex
+/// the contact normal is the direction to the node, which turns a little from one
+/// iteration to the next.
+const SAME_NORMAL: f64 = 1.0 - 1e-3;
 
-/// At most this many planes hold one node beside its closest one (a corner of three
+/// How many earlier frames a node's closest point may come back to and count as cycling.
+const HISTORY: usize = 4;
+
+/// At most this many planes hold one node beside its closest one (a corner of four
 /// facets).
-const MAX_HELD: usize = 2;
+const MAX_HELD: usize = 3;
 
 fn same_normal(a: [f64; 3], b: [f64; 3]) -> bool {
     (0..3).map(|k| a[k] * b[k]).sum::<f64>() > SAME_NORMAL
@@ -475,7 +481,7 @@ impl SlaveState {
             lambda: 0.0,
             active: false,
             gap: f64::INFINITY,
-            before: None,
+            before: Vec::new(),
             held: Vec::new(),
         }
     }
@@ -566,7 +572,7 @@ fn update_active_set(
                         .held
                         .iter()
                         .position(|h| same_normal(h.plane.normal, normal));
-                    let back = st.before.is_some_and(|b| same_normal(b, normal));
+                    let back = st.before.iter().any(|&b| same_normal(b, normal));
                     if let Some(k) = held {
                         // back to a plane it is held on: that one is the closest again
                         let h = st.held.remove(k);
@@ -578,7 +584,10 @@ fn update_active_set(
                             st.lambda = 0.0;
                         }
                     }
-                    st.before = Some(f.normal);
+                    if st.before.len() == HISTORY {
+                        st.before.remove(0);
+                    }
+                    st.before.push(f.normal);
                 }
                 st.frame = Some(next);
                 st.gap = plane_gap(x, &next);

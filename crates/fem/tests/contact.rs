@@ -186,3 +186,87 @@ fn pressed_into_a_groove_no_node_enters_a_wall() {
     }
     println!("{} iterations", s.iterations);
 }
+
+/// A pit: an upside-down square pyramid, four walls of slope `SLOPE` meeting at the
+/// apex `(PIT[0], PIT[1], -DEPTH)`, each wall the wedge between two edges from the apex.
+struct Pit;
+
+const PIT: [f64; 2] = [5.4, 5.3];
+
+impl Pit {
+    fn height(x: f64, y: f64) -> f64 {
+        SLOPE * (x - PIT[0]).abs().max((y - PIT[1]).abs()) - DEPTH
+    }
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|k| a[k] * b[k]).sum()
+}
+
+impl maxillo_fem::contact::Obstacle for Pit {
+    fn closest(&self, x: [f64; 3]) -> Option<([f64; 3], [f64; 3])> {
+        let apex = [PIT[0], PIT[1], -DEPTH];
+        let len = (1.0 + SLOPE * SLOPE).sqrt();
+        let mut best: Option<(f64, [f64; 3], [f64; 3])> = None;
+        // wall k rises along the horizontal direction d; its edges run along d +- its
+        // perpendicular, rising at SLOPE
+        for d in [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]] {
+            let n = [-d[0] * SLOPE / len, -d[1] * SLOPE / len, 1.0 / len];
+            let r = sub(x, apex);
+            let g = dot(n, r);
+            let mut c = [0, 1, 2].map(|k| x[k] - g * n[k]);
+            let (along, across) = (
+                d[0] * (c[0] - apex[0]) + d[1] * (c[1] - apex[1]),
+                -d[1] * (c[0] - apex[0]) + d[0] * (c[1] - apex[1]),
+            );
+            if across.abs() > along {
+                // beyond the wall's wedge: the nearer of its two edges
+                c = [-1.0, 1.0]
+                    .map(|s| {
+                        let e = [d[0] - s * d[1], d[1] + s * d[0], SLOPE];
+                        let t = (dot(r, e) / dot(e, e)).max(0.0);
+                        [0, 1, 2].map(|k| apex[k] + t * e[k])
+                    })
+                    .into_iter()
+                    .min_by(|p, q| {
+                        dot(sub(x, *p), sub(x, *p)).total_cmp(&dot(sub(x, *q), sub(x, *q)))
+                    })
+                    .unwrap();
+            }
+            let dist = dot(sub(x, c), sub(x, c));
+            if best.is_none_or(|b| dist < b.0) {
+                best = Some((dist, c, n));
+            }
+        }
+        best.map(|(_, c, n)| (c, n))
+    }
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// Pressed deep into a pit and pushed sideways: the nodes near the apex meet three or
+/// four walls and their closest point goes round them in turn (held on one wall, then
+/// the next, then back to the first); none enters a wall. Holding a node only on the two
+/// walls it alternated between, it had not settled after 50 iterations (0.047 deep).
+#[test]
+fn pressed_into_a_pit_no_node_enters_a_wall() {
+    let m = block();
+    let (step, bottom) = top_moved(&m, 0.6, -2.0);
+    let opts = ContactOptions {
+        tolerance: 1e-4,
+        ..ContactOptions::default()
+    };
+    let s = solve_static_contact(&m, &step, &bottom, &Pit, &opts).unwrap();
+    assert!(s.max_penetration <= 1e-4, "{}", s.max_penetration);
+    for &a in &bottom {
+        let x = [0, 1, 2].map(|k| m.mesh.coords[a][k] + s.u[3 * a + k]);
+        let inside = Pit::height(x[0], x[1]) - x[2];
+        assert!(
+            inside <= 1e-4 * (1.0 + SLOPE * SLOPE).sqrt(),
+            "node {a} {inside} inside a wall at {x:?}"
+        );
+    }
+    println!("{} iterations", s.iterations);
+}
