@@ -68,8 +68,9 @@ pub struct Args {
     pub increments: usize,
     /// Replace the model's passive skin constants: paper (15 kPa in both layers) or
     /// layered (dermis 35 kPa over hypodermis 2 kPa, Pailler-Mattei et al. 2008). Without
-    /// it: the model's own (the atlas's are the paper's).
-    #[arg(long, value_enum, conflicts_with = "response")]
+    /// it: the model's own (the atlas's are the paper's), or with --response the
+    /// planner's.
+    #[arg(long, value_enum)]
     pub tissue: Option<Tissue>,
 }
 
@@ -232,12 +233,21 @@ pub(crate) fn load_model(
     }
 }
 
+/// The passive skin constants solved with, for a summary.
+pub(crate) fn tissue_summary(model: &maxillo_fem::model::Model, skin: Option<Skin>) -> Value {
+    serde_json::to_value(summary::tissue(model, skin)).unwrap_or(Value::Null)
+}
+
 /// `face osteotomy`: predicts and writes; returns the summary.
 pub fn run(a: &Args) -> Result<Value> {
     let cfg = config(a)?;
     let t = Instant::now();
+    // the planner's responses bring the constants they were solved with
+    let tissue = a
+        .tissue
+        .or_else(|| a.response.as_deref().and_then(crate::planner::tissue_of));
     let (atlas, mut surgery, model_name, carried) =
-        load_model(cfg.model.as_deref(), a.tissue.map(Skin::from))?;
+        load_model(cfg.model.as_deref(), tissue.map(Skin::from))?;
     surgery.sliding = a.sliding;
     let motions = surgery.motions(&cfg.plan, &cfg.plan_source)?;
     let t_model = t.elapsed().as_secs_f64();
@@ -282,7 +292,7 @@ pub fn run(a: &Args) -> Result<Value> {
         nodes: surgery.model.mesh.coords.len(),
         elements: surgery.model.mesh.elements.len(),
         solver: p.solve.clone(),
-        tissue: summary::tissue(&surgery.model, a.tissue.map(Skin::from)),
+        tissue: summary::tissue(&surgery.model, tissue.map(Skin::from)),
         warnings,
         outputs: written.outputs,
         time_s: Times {

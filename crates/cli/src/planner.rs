@@ -6,7 +6,9 @@
 //!
 //! DIR holds `responses.bin` (the 18 fields, little-endian f64, response after response,
 //! x, y, z per node, mm per unit motion), `response.json` (its layout, the segments and
-//! pivots, the model it belongs to) and `summary.json`.
+//! pivots, the model it belongs to: its node positions and its materials' constants,
+//! `--tissue` when given) and `summary.json`. Responses are read back only for the model
+//! they were solved on: the same nodes and the same constants.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -15,7 +17,9 @@ use anyhow::{bail, Context, Result};
 use maxillo_face::osteotomy::{Planner, Segment, SurgeryModel};
 use serde_json::{json, Value};
 
+use crate::osteotomy::Tissue;
 use crate::output;
+use maxillo_face::tissue::Skin;
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {
@@ -25,16 +29,53 @@ pub struct Args {
     /// A patient model from `maxillo face match`; without it, the generic atlas.
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Replace the model's passive skin constants, as `face osteotomy --tissue`.
+    #[arg(long, value_enum)]
+    pub tissue: Option<Tissue>,
 }
 
-/// Version 2: the released subnasal tissue is tied to the bone (version 1 moved it with
-/// the Le Fort I segment).
-const FORMAT: &str = "maxillo unit responses 2";
+/// Version 3: the model's material constants are part of its fingerprint (version 2
+/// checked its nodes only); version 2 tied the released subnasal tissue to the bone
+/// (version 1 moved it with the Le Fort I segment).
+const FORMAT: &str = "maxillo unit responses 3";
 
 /// A fingerprint of the model's node positions: node count and the sum of |coordinates|.
 fn fingerprint(s: &SurgeryModel) -> (usize, f64) {
     let c = &s.model.mesh.coords;
     (c.len(), c.iter().flatten().map(|x| x.abs()).sum())
+}
+
+/// A fingerprint of the model's materials: FNV-1a of their names and elastic constants
+/// (each element's material is fixed by the node numbering the node fingerprint checks).
+fn materials_fingerprint(s: &SurgeryModel) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for m in &s.model.materials {
+        for b in format!("{}:{:?};", m.name, m.elastic).bytes() {
+            h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    format!("{h:016x}")
+}
+
+/// The `--tissue` the responses in `dir` were solved with (`None`: the model's own
+/// constants, or no readable `response.json`, which [`load`] reports).
+pub fn tissue_of(dir: &Path) -> Option<Tissue> {
+    let text = std::fs::read_to_string(dir.join("response.json")).ok()?;
+    let meta: Value = serde_json::from_str(&text).ok()?;
+    match meta["tissue"].as_str()? {
+        "paper" => Some(Tissue::Paper),
+        "layered" => Some(Tissue::Layered),
+        _ => None,
+    }
+}
+
+/// The `--tissue` value's name, as `response.json` records it.
+fn tissue_name(t: Option<Tissue>) -> Value {
+    match t {
+        None => Value::Null,
+        Some(Tissue::Paper) => "paper".into(),
+        Some(Tissue::Layered) => "layered".into(),
+    }
 }
 
 /// `face planner`: builds and writes the responses; returns the summary.
@@ -48,7 +89,8 @@ pub fn run(a: &Args) -> Result<Value> {
         }
     }
     let t = Instant::now();
-    let (_, s, name, _) = crate::osteotomy::load_model(a.model.as_deref(), None)?;
+    let skin = a.tissue.map(Skin::from);
+    let (_, s, name, _) = crate::osteotomy::load_model(a.model.as_deref(), skin)?;
     let t_model = t.elapsed().as_secs_f64();
     let planner = Planner::build(&s)?;
     output::ensure_dir(&a.out)?;
@@ -66,6 +108,8 @@ pub fn run(a: &Args) -> Result<Value> {
         "model": name,
         "nodes": nodes,
         "coordinate_sum_mm": sum,
+        "materials_fingerprint": materials_fingerprint(&s),
+        "tissue": tissue_name(a.tissue),
         "segments": planner.segments,
         "pivots_mm": planner.pivots,
         "equations": planner.equations,
@@ -75,6 +119,7 @@ pub fn run(a: &Args) -> Result<Value> {
     let summary = json!({
         "units": "mm, N, MPa; DICOM LPS; rotations in radians",
         "model": name,
+        "tissue": crate::osteotomy::tissue_summary(&s.model, skin),
         "nodes": nodes,
         "dofs": 3 * nodes,
         "equations": planner.equations,
@@ -114,6 +159,16 @@ pub fn load(dir: &Path, s: &SurgeryModel) -> Result<Planner> {
             .is_some_and(|x| (x - sum).abs() <= 1e-9 * sum.max(1.0));
     if !same {
         bail!("{}: the responses belong to another model ({}, {} nodes): run `maxillo face planner` with this --model", meta_path.display(), meta["model"], meta["nodes"]);
+    }
+    if meta["materials_fingerprint"].as_str() != Some(materials_fingerprint(s).as_str()) {
+        bail!(
+            "{}: the responses were solved with other material constants ({}): run `maxillo face planner` on this model with the same --tissue, or give the planner's --tissue here",
+            meta_path.display(),
+            match meta["tissue"].as_str() {
+                Some(t) => format!("--tissue {t}"),
+                None => "the model's own".to_string(),
+            }
+        );
     }
     let segments: Vec<Segment> = serde_json::from_value(meta["segments"].clone())
         .with_context(|| format!("{}: bad segments", meta_path.display()))?;

@@ -540,3 +540,96 @@ fn nonlinear_on_an_edited_deck_uses_its_constants() {
     std::fs::write(&model, out).unwrap();
     linear_against_nonlinear(tmp.path(), Some(&model), 4, |d, m| d <= 0.1 * m + 0.01);
 }
+
+/// `face planner --tissue layered`: `face osteotomy --response` takes the constants the
+/// responses were solved with and predicts what the full solve with `--tissue layered`
+/// does; responses solved with other constants than the model's (another `--tissue`, or
+/// a deck whose materials were edited since) are refused, exit 2, nothing written.
+#[test]
+fn the_planner_keeps_its_tissue_constants() {
+    let tmp = tempfile::tempdir().unwrap();
+    let resp = tmp.path().join("resp");
+    let o = maxillo(&["face", "planner", "--tissue", "layered", "--out", p(&resp)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(summary(&resp)["tissue"]["hypodermis_young_kpa"], 2.0);
+    let (fast, full) = (tmp.path().join("fast"), tmp.path().join("full"));
+    for (dir, extra) in [
+        (&fast, ["--response", p(&resp)]),
+        (&full, ["--tissue", "layered"]),
+    ] {
+        let mut args = vec![
+            "face",
+            "osteotomy",
+            "--advance-maxilla",
+            "4",
+            "--out",
+            p(dir),
+        ];
+        args.extend(extra);
+        let o = maxillo(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    assert_eq!(summary(&fast)["tissue"], summary(&full)["tissue"]);
+    let (a, b) = (moves(&summary(&fast)), moves(&summary(&full)));
+    for (name, u) in &a {
+        for k in 0..3 {
+            assert!(
+                (u[k] - b[name][k]).abs() < 1e-8,
+                "{name}: {u:?} vs {:?}",
+                b[name]
+            );
+        }
+    }
+    // the paper's constants with the layered responses
+    let refused = tmp.path().join("refused");
+    let o = maxillo(&[
+        "face",
+        "osteotomy",
+        "--advance-maxilla",
+        "4",
+        "--response",
+        p(&resp),
+        "--tissue",
+        "paper",
+        "--out",
+        p(&refused),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--tissue layered"), "{err}");
+    assert!(!refused.exists());
+    // a deck edited after its responses were solved
+    let atlas = tmp.path().join("atlas");
+    let o = maxillo(&["face", "atlas", "--out", p(&atlas)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let deck = atlas.join("atlas.inp");
+    let resp = tmp.path().join("resp_deck");
+    let o = maxillo(&["face", "planner", "--model", p(&deck), "--out", p(&resp)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&deck).unwrap();
+    let at = text.find("*MATERIAL, NAME=DERMIS").unwrap();
+    let line = at + text[at..].find("*ELASTIC").unwrap();
+    let value = line + text[line..].find('\n').unwrap() + 1;
+    let end = value + text[value..].find('\n').unwrap();
+    std::fs::write(
+        &deck,
+        format!("{}0.02, 0.49{}", &text[..value], &text[end..]),
+    )
+    .unwrap();
+    let o = maxillo(&[
+        "face",
+        "osteotomy",
+        "--model",
+        p(&deck),
+        "--advance-mandible",
+        "2",
+        "--response",
+        p(&resp),
+        "--out",
+        p(&refused),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("other material constants"), "{err}");
+    assert!(!refused.exists());
+}

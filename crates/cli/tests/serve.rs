@@ -130,6 +130,7 @@ fn prediction_equals_face_osteotomy_response() {
     let saved = post(&server, "/api/plan.toml", PLAN);
     assert_eq!((saved.status, saved.text().as_str()), (200, PLAN));
     let model = get(&server, "/api/model").json();
+    assert_eq!(model["tissue"], summary["tissue"]);
     assert_eq!(
         floats(&model["responses"][0]).len(),
         floats(&model["positions"]).len()

@@ -279,7 +279,10 @@
     return moved;
   }
 
-  $('model-name').textContent = M.model + ', ' + M.responses_from;
+  var skin = M.tissue && M.tissue.dermis_young_kpa != null
+    ? '; skin: dermis ' + M.tissue.dermis_young_kpa.toFixed(0) + ' kPa, hypodermis ' + M.tissue.hypodermis_young_kpa.toFixed(0) + ' kPa'
+    : '';
+  $('model-name').textContent = M.model + ', ' + M.responses_from + skin;
   buildSliders();
   controls();
   update();

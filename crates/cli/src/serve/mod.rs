@@ -1,13 +1,15 @@
 //! `maxillo serve`: the surgical planner in the browser, served on 127.0.0.1 only.
 //!
 //! ```text
-//! maxillo serve [--model DIR] [--port 0]
+//! maxillo serve [--model DIR] [--tissue paper|layered] [--port 0]
 //! ```
 //!
 //! `--model` names a `face planner` output folder (its unit responses are read, and the
 //! model they belong to: the generic atlas, or the patient deck `response.json` names), a
 //! `face match` folder or its `patient.inp` (the responses are solved at start, about a
-//! second on the atlas), or nothing (the generic atlas, responses solved at start). The
+//! second on the atlas), or nothing (the generic atlas, responses solved at start).
+//! `--tissue` replaces the passive skin constants as `face osteotomy --tissue` does; a
+//! planner folder brings the constants its responses were solved with. The
 //! page combines the responses in the browser while a slider moves; the API under `/api/`
 //! predicts, runs the full nonlinear solve and writes the predicted skin
 //! ([`api`], [`server`] lists the routes). Serves until Ctrl-C.
@@ -29,6 +31,10 @@ pub struct Args {
     /// it, the generic atlas.
     #[arg(long, value_name = "DIR")]
     pub model: Option<PathBuf>,
+    /// Replace the model's passive skin constants, as `face osteotomy --tissue` (a `face
+    /// planner` folder brings its own).
+    #[arg(long, value_enum)]
+    pub tissue: Option<crate::osteotomy::Tissue>,
     /// The port on 127.0.0.1; 0 takes any free port (the URL printed names it).
     #[arg(long, default_value_t = 0)]
     pub port: u16,
@@ -42,6 +48,8 @@ pub(crate) struct Loaded {
     /// The model's name, and where its responses came from, for the page.
     pub name: String,
     pub responses_from: String,
+    /// The passive skin constants, for the page.
+    pub tissue: serde_json::Value,
 }
 
 /// The generic atlas's name in `response.json`.
@@ -98,13 +106,15 @@ fn source(model: Option<&Path>) -> Result<Source> {
 }
 
 /// Loads the model and its responses.
-fn load(model: Option<&Path>) -> Result<Loaded> {
+fn load(model: Option<&Path>, tissue: Option<crate::osteotomy::Tissue>) -> Result<Loaded> {
     let (deck, dir) = match source(model)? {
         Source::Atlas => (None, None),
         Source::Planner { dir, deck } => (deck, Some(dir)),
         Source::Patient(deck) => (Some(deck), None),
     };
-    let (atlas, surgery, name, _) = crate::osteotomy::load_model(deck.as_deref(), None)?;
+    let tissue = tissue.or_else(|| dir.as_deref().and_then(crate::planner::tissue_of));
+    let (atlas, surgery, name, _) =
+        crate::osteotomy::load_model(deck.as_deref(), tissue.map(Into::into))?;
     let (planner, responses_from) = match &dir {
         Some(dir) => (
             crate::planner::load(dir, &surgery)?,
@@ -115,7 +125,9 @@ fn load(model: Option<&Path>) -> Result<Loaded> {
             "the unit responses solved at start".to_string(),
         ),
     };
+    let tissue = crate::osteotomy::tissue_summary(&surgery.model, tissue.map(Into::into));
     Ok(Loaded {
+        tissue,
         atlas,
         surgery,
         planner,
@@ -127,7 +139,7 @@ fn load(model: Option<&Path>) -> Result<Loaded> {
 /// `maxillo serve`: loads, binds 127.0.0.1, prints the URL and serves until interrupted.
 pub fn run(a: &Args) -> Result<()> {
     crate::output::set_phase("loading the model for the planner");
-    let loaded = load(a.model.as_deref())?;
+    let loaded = load(a.model.as_deref(), a.tissue)?;
     crate::output::set_phase("serving the planner");
     server::serve(loaded, a.port)
 }

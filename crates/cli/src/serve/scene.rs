@@ -163,6 +163,7 @@ pub(crate) fn model_json(l: &Loaded, scene: &Scene) -> Value {
     json!({
         "model": l.name,
         "responses_from": l.responses_from,
+        "tissue": l.tissue,
         "units": "mm, degrees; DICOM LPS coordinates (x left, y posterior, z superior)",
         "limits": {"translation_mm": MAX_TRANSLATION, "rotation_deg": MAX_ROTATION},
         "segments": l.planner.segments,
