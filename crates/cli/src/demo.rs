@@ -148,7 +148,10 @@ pub fn run(args: &Args) -> Result<()> {
         landmarks: None,
         calculix: false,
     })?;
-    eprintln!("maxillo demo: surgery: a 5 mm mandibular advancement on the patient model");
+    // the configuration that meets every requirement of the mandibular advancement on
+    // the atlas and on matched patients (README, Surgery): the layered skin, the mucosa
+    // sliding on the teeth
+    eprintln!("maxillo demo: surgery: a 5 mm mandibular advancement on the patient model (layered skin, sliding mucosa)");
     let surgery = crate::osteotomy::run(&crate::osteotomy::Args {
         out: args.out.join("surgery"),
         model: Some(args.out.join("patient").join("patient.inp")),
@@ -158,9 +161,9 @@ pub fn run(args: &Args) -> Result<()> {
         setback_mandible: None,
         nonlinear: false,
         response: None,
-        sliding: false,
+        sliding: true,
         increments: 10,
-        tissue: None,
+        tissue: Some(crate::osteotomy::Tissue::Layered),
     })?;
     eprintln!("maxillo demo: face atlas and the zygomaticus major at 1 N");
     let face = crate::face::demo(&args.out)?;
@@ -188,7 +191,7 @@ pub fn run(args: &Args) -> Result<()> {
             },
             "surgery": {
                 "dir": "surgery",
-                "plan": "5 mm mandibular advancement",
+                "plan": "5 mm mandibular advancement (--tissue layered --sliding)",
                 "ratios": surgery["ratios"],
                 "clinical_check": surgery["clinical_check"],
             },

@@ -456,8 +456,19 @@ fn the_demo_operates_on_its_patient() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let s = summary(&out.join("surgery"));
     assert!(s["model"].as_str().unwrap().ends_with("patient.inp"));
-    let r = s["ratios"]["Pg'/Pg"].as_f64().unwrap();
-    assert!((0.8..=1.33).contains(&r), "Pg'/Pg = {r}");
+    // the layered skin and the sliding mucosa: every requirement met, no warning
+    assert_eq!(s["tissue"]["hypodermis_young_kpa"], 2.0);
+    for (name, range) in [
+        ("Pg'/Pg", 0.8..=1.33),
+        ("B'/B", 0.8..=1.1),
+        ("Li/LI", 0.4..=0.9),
+    ] {
+        let r = s["ratios"][name].as_f64().unwrap();
+        assert!(range.contains(&r), "{name} = {r}");
+    }
+    let pen = s["solver"]["max_penetration_mm"].as_f64().unwrap();
+    assert!(pen <= 0.1, "penetration {pen} mm");
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("warning: face osteotomy"));
     for f in ["after_profile.png", "profile_overlay.png", "landmarks.csv"] {
         assert!(out.join("surgery").join(f).is_file(), "{f}");
     }
