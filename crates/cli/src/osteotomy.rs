@@ -2,7 +2,8 @@
 //!
 //! ```text
 //! maxillo face osteotomy [--model patient.inp] (--plan plan.toml | --advance-mandible 5 |
-//!         --advance-maxilla MM | --setback-mandible MM) [--nonlinear] [--sliding] --out DIR
+//!         --advance-maxilla MM | --setback-mandible MM) [--nonlinear] [--sliding]
+//!         [--tissue paper|layered] [--response DIR] --out DIR
 //! ```
 //!
 //! The plan ([`maxillo_face::osteotomy::plan`]) moves the mandible's tooth-bearing segment

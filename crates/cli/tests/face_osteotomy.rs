@@ -195,6 +195,20 @@ fn moves(s: &serde_json::Value) -> std::collections::BTreeMap<String, [f64; 3]> 
         .collect()
 }
 
+/// Every landmark of the summaries in `fast` and `full` moves alike, to 1e-8 mm.
+fn assert_same_moves(fast: &Path, full: &Path) {
+    let (a, b) = (moves(&summary(fast)), moves(&summary(full)));
+    for (name, u) in &a {
+        for k in 0..3 {
+            assert!(
+                (u[k] - b[name][k]).abs() < 1e-8,
+                "{name}: {u:?} vs {:?}",
+                b[name]
+            );
+        }
+    }
+}
+
 #[test]
 fn the_planner_predicts_what_the_solve_does() {
     let tmp = tempfile::tempdir().unwrap();
@@ -216,17 +230,8 @@ fn the_planner_predicts_what_the_solve_does() {
         let o = maxillo(&args);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    let (a, b) = (moves(&summary(&fast)), moves(&summary(&full)));
-    assert_eq!(a.len(), 15);
-    for (name, u) in &a {
-        for k in 0..3 {
-            assert!(
-                (u[k] - b[name][k]).abs() < 1e-8,
-                "{name}: {u:?} vs {:?}",
-                b[name]
-            );
-        }
-    }
+    assert_eq!(moves(&summary(&fast)).len(), 15);
+    assert_same_moves(&fast, &full);
     // a folder without responses is refused
     let out = tmp.path().join("refused");
     let o = maxillo(&[
@@ -581,16 +586,7 @@ fn the_planner_keeps_its_tissue_constants() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
     assert_eq!(summary(&fast)["tissue"], summary(&full)["tissue"]);
-    let (a, b) = (moves(&summary(&fast)), moves(&summary(&full)));
-    for (name, u) in &a {
-        for k in 0..3 {
-            assert!(
-                (u[k] - b[name][k]).abs() < 1e-8,
-                "{name}: {u:?} vs {:?}",
-                b[name]
-            );
-        }
-    }
+    assert_same_moves(&fast, &full);
     // the paper's constants with the layered responses
     let refused = tmp.path().join("refused");
     let o = maxillo(&[
