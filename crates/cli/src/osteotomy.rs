@@ -57,8 +57,9 @@ pub struct Args {
     #[arg(long)]
     pub nonlinear: bool,
     /// The lips' and cheeks' inner surfaces over the teeth slide without friction on the
-    /// model's moving bone and teeth surface (contact) instead of being free.
-    #[arg(long, conflicts_with_all = ["nonlinear", "response"])]
+    /// model's moving bone and teeth surface (contact) instead of being free; with
+    /// --nonlinear in large deformation too.
+    #[arg(long, conflicts_with = "response")]
     pub sliding: bool,
     /// Predict from the unit responses `maxillo face planner` wrote in this folder (linear,
     /// small rotations linearised) instead of solving.

@@ -506,6 +506,24 @@ fn sliding_mucosa_stays_on_the_teeth() {
     assert!(b["solver"]["max_penetration_mm"].as_f64().unwrap() <= 0.1);
     assert!(a["solver"]["max_penetration_mm"].as_f64().unwrap() > 0.5);
     assert!(a["warnings"].to_string().contains("penetrates"));
+    // in large deformation too
+    let nl = tmp.path().join("nonlinear");
+    let o = maxillo(&[
+        "face",
+        "osteotomy",
+        "--advance-maxilla",
+        "5",
+        "--nonlinear",
+        "--sliding",
+        "--out",
+        p(&nl),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let c = summary(&nl);
+    assert_eq!(c["solver"]["sliding"], true);
+    assert!(c["solver"]["max_penetration_mm"].as_f64().unwrap() <= 0.1);
+    assert!(c["analysis"].as_str().unwrap().contains("nonlinear"));
+    assert!(c["boundary"].as_str().unwrap().contains("(contact)"));
     // sliding and the planner's responses do not mix (contact is not linear)
     let o = maxillo(&[
         "face",

@@ -319,6 +319,58 @@ fn linear_and_nonlinear_agree_small_and_differ_large() {
     }
 }
 
+/// In large deformation too the mucosa and the released tissue slide on the moving bone
+/// and teeth: no node more than 0.1 mm inside them after 5 mm advancements (free, the
+/// large-deformation answer lies 2.6 mm inside the advanced upper teeth), and at 1 mm the
+/// nonlinear sliding answer is the linear one's within 10% at every landmark.
+#[test]
+fn nonlinear_sliding_keeps_the_mucosa_out_of_the_teeth() {
+    let mut s = surgery();
+    s.sliding = true;
+    for segment in [Segment::Mandible, Segment::Maxilla] {
+        for mm in [1.0, 5.0] {
+            let motions = s.motions(&Plan::advance(segment, mm), "shortcut").unwrap();
+            let lin = s
+                .predict(&motions, Kinematics::Exact, Deformation::Linear)
+                .unwrap();
+            let nl = s
+                .predict(
+                    &motions,
+                    Kinematics::Exact,
+                    Deformation::Nonlinear { increments: 10 },
+                )
+                .unwrap();
+            let pen = nl.solve.max_penetration_mm.unwrap();
+            let worst = lin
+                .landmarks
+                .iter()
+                .zip(&nl.landmarks)
+                .map(|(a, b)| norm([0, 1, 2].map(|k| a.displacement[k] - b.displacement[k])))
+                .fold(0.0, f64::max);
+            println!(
+                "{segment:?} {mm} mm, nonlinear sliding: penetration {pen:.3} mm, {} contact iterations, largest difference from linear sliding {worst:.3} mm, ratios {:?}",
+                nl.solve.contact_iterations,
+                nl.ratios
+                    .iter()
+                    .filter_map(|r| r.value.map(|v| (r.name, v)))
+                    .collect::<Vec<_>>()
+            );
+            assert!(nl.solve.sliding && nl.solve.contact_iterations >= 2);
+            assert!(pen <= 0.1, "{segment:?} {mm} mm: {pen} mm");
+            if mm == 1.0 {
+                for (a, b) in lin.landmarks.iter().zip(&nl.landmarks) {
+                    let d = norm([0, 1, 2].map(|k| a.displacement[k] - b.displacement[k]));
+                    assert!(
+                        d <= 0.1 * norm(a.displacement).max(0.1),
+                        "{segment:?} {} at 1 mm: {d}",
+                        a.name
+                    );
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn mucosa_slides_on_the_teeth_without_penetrating() {
     let mut s = surgery();

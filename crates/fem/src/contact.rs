@@ -15,10 +15,13 @@
 //!
 //! In a concave corner of the obstacle one plane is not enough: held on one facet, a node
 //! slides into the other, and its closest point then alternates between the two without
-//! any multiplier settling. A node whose closest point comes back to the facet it left
-//! is held on the plane it is on as well (at most two such planes, each with its own
-//! multiplier, dropped when it stops pushing); its normal force is then the length of
-//! the planes' summed forces.
+//! any multiplier settling. A node whose closest point comes back to a facet it left
+//! (one of its last four) is held on the plane it is on as well (at most three such
+//! planes, each with its own multiplier, dropped when it stops pushing); its normal force
+//! is then the length of the planes' summed forces.
+//!
+//! In large deformation ([`solve_static_contact_nonlinear`]) the same iterations run
+//! around Newton's method, the planes moving with the load.
 //!
 //! Bilateral frictionless ties ([`Tie`]) keep a node on a plane (`n . (x - c) = 0`): free
 //! along it, held across it, by a penalty `k_tie n n^T` without a multiplier, so a tie is
@@ -27,6 +30,10 @@
 //!
 //! The pattern, ordering and symbolic factorization are built once; each iteration is one
 //! numeric factorization.
+
+mod nonlinear;
+
+pub use nonlinear::{solve_static_contact_nonlinear, NonlinearContactSolution};
 
 use std::time::Instant;
 

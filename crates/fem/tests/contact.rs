@@ -270,3 +270,93 @@ fn pressed_into_a_pit_no_node_enters_a_wall() {
     }
     println!("{} iterations", s.iterations);
 }
+
+/// A large-deformation static step of the block with the top face's motion of `step`.
+fn nonlinear(
+    m: &Model,
+    step: &Step,
+    slaves: &[usize],
+    obstacle: &dyn maxillo_fem::contact::Obstacle,
+    shift: [f64; 3],
+) -> maxillo_fem::contact::NonlinearContactSolution {
+    use maxillo_fem::model::{Incrementation, Procedure};
+    use maxillo_fem::solve::newton::System;
+    let inc = Incrementation {
+        initial: 0.1,
+        maximum: 0.1,
+        ..Incrementation::default()
+    };
+    let mut step = step.clone();
+    step.nlgeom = true;
+    step.procedure = Procedure::Static(inc);
+    let mut sys = System::new(m, &step, true, &Options::default()).unwrap();
+    let opts = ContactOptions {
+        tolerance: 1e-5,
+        ..ContactOptions::default()
+    };
+    let shifts = vec![shift; slaves.len()];
+    maxillo_fem::contact::solve_static_contact_nonlinear(
+        &mut sys, &step, &inc, slaves, &shifts, obstacle, &opts,
+    )
+    .unwrap()
+}
+
+/// In large deformation a small press (1% of the height) gives the linear contact answer,
+/// and a press of 10% moved into the block by the obstacle rising under a fixed top (the
+/// plane carried up with the load) gives the answer of the top pressed down onto a fixed
+/// plane, shifted rigidly: the obstacle's motion counts, not which side moves.
+#[test]
+fn nonlinear_contact_small_as_linear_and_moving_obstacle_as_moving_body() {
+    let m = block();
+    let (step, bottom) = top_moved(&m, 0.0, -0.05);
+    let lin = solve_static_contact(
+        &m,
+        &step,
+        &bottom,
+        &PLANE,
+        &ContactOptions {
+            tolerance: 1e-6,
+            ..ContactOptions::default()
+        },
+    )
+    .unwrap();
+    let nl = nonlinear(&m, &step, &bottom, &PLANE, [0.0; 3]);
+    let scale = lin.u.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    let diff = lin
+        .u
+        .iter()
+        .zip(&nl.solution.u)
+        .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+    println!(
+        "1% press: nonlinear - linear {diff:.2e} of {scale:.2e}, {} iterations",
+        nl.iterations
+    );
+    assert!(diff <= 0.02 * scale, "{diff} of {scale}");
+    assert!(nl.max_penetration <= 1e-5 && nl.iterations >= 2);
+
+    let rise = 0.5;
+    let (pressed, _) = top_moved(&m, 0.0, -rise);
+    let a = nonlinear(&m, &pressed, &bottom, &PLANE, [0.0; 3]);
+    let (fixed_top, _) = top_moved(&m, 0.0, 0.0);
+    let raised = Plane {
+        point: [0.0, 0.0, rise],
+        normal: [0.0, 0.0, 1.0],
+    };
+    let b = nonlinear(&m, &fixed_top, &bottom, &raised, [0.0, 0.0, rise]);
+    assert!(a.max_penetration <= 1e-5 && b.max_penetration <= 1e-5);
+    let mut worst: f64 = 0.0;
+    for node in 0..m.mesh.num_nodes() {
+        for k in 0..3 {
+            let shifted = a.solution.u[3 * node + k] + if k == 2 { rise } else { 0.0 };
+            worst = worst.max((shifted - b.solution.u[3 * node + k]).abs());
+        }
+    }
+    println!(
+        "10% press: the raised obstacle differs by {worst:.2e} mm, {} and {} iterations, {} increments",
+        a.iterations,
+        b.iterations,
+        b.solution.increments.len()
+    );
+    assert!(worst <= 1e-4, "{worst}");
+    assert!(b.solution.increments.iter().all(|r| r.cutbacks == 0));
+}

@@ -161,8 +161,12 @@ pub fn describe(surgery: &SurgeryModel, p: &Prediction) -> Described {
             Deformation::Nonlinear { increments } => format!("nonlinear static (NLGEOM, total Lagrangian), neo-Hookean skin and hyperelastic muscles, {increments} increments"),
         },
         boundary: format!(
-            "moved segments: rigid motion prescribed on their bone-attached nodes; the soft tissue over the anterior maxilla above A point (released by the Le Fort I access) slides on the bone's tangent plane{}; the rest of the bone fixed; a 10 mm layer of tissue with a fixed top caps the model's upper cut edge (the nose and cheeks it omits); the mucosa over the teeth {}",
-            if matches!(p.solve.deformation, Deformation::Nonlinear { .. }) { " (large deformation: moves with the bone)" } else { "" },
+            "moved segments: rigid motion prescribed on their bone-attached nodes; the soft tissue over the anterior maxilla above A point (released by the Le Fort I access) {}; the rest of the bone fixed; a 10 mm layer of tissue with a fixed top caps the model's upper cut edge (the nose and cheeks it omits); the mucosa over the teeth {}",
+            match (p.solve.sliding, p.solve.deformation) {
+                (true, _) => "slides without friction on the moving bone (contact)",
+                (false, Deformation::Linear) => "slides on the bone's tangent plane (a frictionless tie)",
+                (false, Deformation::Nonlinear { .. }) => "moves with the bone (large deformation without --sliding has no ties)",
+            },
             if p.solve.sliding { "slides without friction on the moving bone and teeth (contact)" } else { "is free (no contact)" }
         ),
         motions: p

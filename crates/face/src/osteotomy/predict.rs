@@ -12,7 +12,9 @@
 
 use std::time::Instant;
 
-use maxillo_fem::contact::{solve_static_contact_tied, ContactOptions};
+use maxillo_fem::contact::{
+    solve_static_contact_nonlinear, solve_static_contact_tied, ContactOptions,
+};
 use maxillo_fem::model::{Incrementation, Model, Prescribed, Procedure, Step};
 use maxillo_fem::solve::linear::Options;
 use maxillo_fem::solve::newton::{self, StepStart, System};
@@ -28,6 +30,15 @@ use crate::atlas::Atlas;
 
 /// The deepest penetration of the sliding mucosa into bone and teeth accepted, mm.
 pub const SLIDING_TOLERANCE: f64 = 0.05;
+
+/// The contact settings of the sliding mucosa.
+fn contact_options() -> ContactOptions {
+    ContactOptions {
+        tolerance: SLIDING_TOLERANCE,
+        max_iterations: 200,
+        ..ContactOptions::default()
+    }
+}
 
 /// A node this far inside the bone and teeth surface at rest is beyond its border, not in
 /// it, mm: [`SurgeryModel::penetration`] leaves it out.
@@ -436,6 +447,21 @@ impl SurgeryModel {
         0.5 * (z("UI") + z("LI"))
     }
 
+    /// The nodes that slide in contact with `sliding`: the mucosa over the teeth and the
+    /// released tissue (which may then leave the bone and follows its curvature), sorted.
+    fn slaves(&self) -> Vec<usize> {
+        let mut v: Vec<usize> = self
+            .surface
+            .teeth
+            .iter()
+            .chain(&self.released)
+            .copied()
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    }
+
     /// The ties of the released nodes for the motions ([`BoneSurface::ties`]).
     pub fn ties(
         &self,
@@ -517,25 +543,12 @@ impl SurgeryModel {
                 // sliding: the released tissue in contact too (it may leave the bone and
                 // follows its curvature); otherwise tied to the tangent plane (linear)
                 let (slaves, ties) = if self.sliding {
-                    let mut v: Vec<usize> = self
-                        .surface
-                        .teeth
-                        .iter()
-                        .chain(&self.released)
-                        .copied()
-                        .collect();
-                    v.sort_unstable();
-                    v.dedup();
-                    (v, Vec::new())
+                    (self.slaves(), Vec::new())
                 } else {
                     (Vec::new(), self.ties(motions, kinematics))
                 };
                 let slaves = &slaves[..];
-                let opts = ContactOptions {
-                    tolerance: SLIDING_TOLERANCE,
-                    max_iterations: 200,
-                    ..ContactOptions::default()
-                };
+                let opts = contact_options();
                 let c =
                     solve_static_contact_tied(&self.model, &step, slaves, &moved, &ties, &opts)?;
                 contact_iterations = if slaves.is_empty() { 0 } else { c.iterations };
@@ -557,9 +570,16 @@ impl SurgeryModel {
                             .map_or(String::new(), |why| format!(": {why}"))
                     ),
                 })?;
-                // large deformation has no ties: the released tissue moves with its bone
+                // sliding: the mucosa over the teeth and the released tissue in contact,
+                // the obstacle carried with the bone over the increments; otherwise (no
+                // ties in large deformation) the released tissue moves with its bone
+                let slaves = if self.sliding {
+                    self.slaves()
+                } else {
+                    Vec::new()
+                };
                 for (&a, &jaw) in self.segments.bone.iter().zip(&self.segments.jaw) {
-                    if self.released.binary_search(&a).is_ok() {
+                    if self.released.binary_search(&a).is_ok() && !self.sliding {
                         let d = self.bone_displacement(
                             jaw,
                             self.model.mesh.coords[a],
@@ -584,13 +604,37 @@ impl SurgeryModel {
                 step.nlgeom = true;
                 step.procedure = Procedure::Static(inc);
                 let mut sys = System::new(model, &step, true, &options)?;
-                let s = newton::solve_static_nonlinear(
-                    &mut sys,
-                    &step,
-                    &inc,
-                    &StepStart::default(),
-                    &mut |_, _| {},
-                )?;
+                let s = if slaves.is_empty() {
+                    newton::solve_static_nonlinear(
+                        &mut sys,
+                        &step,
+                        &inc,
+                        &StepStart::default(),
+                        &mut |_, _| {},
+                    )?
+                } else {
+                    let coords = &self.model.mesh.coords;
+                    let shifts: Vec<[f64; 3]> = slaves
+                        .iter()
+                        .map(|&a| {
+                            self.surface.jaw[a].map_or([0.0; 3], |jaw| {
+                                self.bone_displacement(jaw, coords[a], motions, kinematics)
+                            })
+                        })
+                        .collect();
+                    let c = solve_static_contact_nonlinear(
+                        &mut sys,
+                        &step,
+                        &inc,
+                        &slaves,
+                        &shifts,
+                        &moved,
+                        &contact_options(),
+                    )?;
+                    contact_iterations = c.iterations;
+                    contact_nodes = slaves.len();
+                    c.solution
+                };
                 (s.u, s.equations, s.increments.len())
             }
         };
@@ -602,7 +646,7 @@ impl SurgeryModel {
             ratios,
             solve: SolveRecord {
                 deformation,
-                sliding: self.sliding && deformation == Deformation::Linear,
+                sliding: self.sliding,
                 contact_iterations,
                 contact_nodes,
                 tied_nodes,

@@ -44,6 +44,7 @@ use crate::model::{Controls, Incrementation, Model, Step};
 mod iterative;
 mod static_step;
 pub use iterative::{IterativeRecord, SolveLog, REBUILD_RATIO};
+pub(crate) use static_step::failure_error;
 pub(crate) use static_step::increment_error;
 pub use static_step::{solve_static_nonlinear, StepStart};
 
@@ -182,6 +183,26 @@ pub struct System<'m> {
     pub max_increments: Option<usize>,
     /// Wall-clock deadline (from [`Options::deadline`]).
     pub deadline: Option<Instant>,
+    /// Frictionless contact planes on nodes ([`crate::contact`]), part of the internal
+    /// forces and the tangent like an element.
+    pub(crate) planes: Vec<MovingPlane>,
+    /// The load fraction of the state assembled (where the planes are), 1 outside a
+    /// static step.
+    pub(crate) fraction: f64,
+}
+
+/// A node held outside a plane that moves with the load: at load fraction `s` the plane
+/// passes through `point - (1 - s) shift` with unit `normal`. Its normal force is
+/// `p = lambda - penalty g >= 0`, `g` the node's distance from the plane (negative
+/// inside); nothing acts when `p <= 0`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct MovingPlane {
+    pub node: usize,
+    pub point: [f64; 3],
+    pub normal: [f64; 3],
+    pub shift: [f64; 3],
+    pub penalty: f64,
+    pub lambda: f64,
 }
 
 impl System<'_> {
@@ -269,6 +290,8 @@ impl<'m> System<'m> {
             },
             max_increments: options.max_increments,
             deadline: options.deadline,
+            planes: Vec::new(),
+            fraction: 1.0,
         })
     }
 
@@ -383,9 +406,47 @@ impl<'m> System<'m> {
             }
             start = end;
         }
+        if result.is_ok() {
+            self.add_planes(u, tangent, dfix, &mut f_int, &mut values, &mut kfix);
+        }
         self.values = values;
         self.timings.assemble += t.elapsed().as_secs_f64();
         result.map(|_| Assembled { f_int, kfix })
+    }
+
+    /// The contact planes' forces (into `f_int`) and, when `tangent`, their stiffness
+    /// `penalty n n^T` where they push.
+    fn add_planes(
+        &self,
+        u: &[f64],
+        tangent: bool,
+        dfix: Option<&[f64]>,
+        f_int: &mut [f64],
+        values: &mut [f64],
+        kfix: &mut [f64],
+    ) {
+        let coords = &self.model.mesh.coords;
+        let back = 1.0 - self.fraction;
+        for pl in &self.planes {
+            let a = pl.node;
+            let g: f64 = (0..3)
+                .map(|k| {
+                    pl.normal[k] * (coords[a][k] + u[3 * a + k] - pl.point[k] + back * pl.shift[k])
+                })
+                .sum();
+            let p = pl.lambda - pl.penalty * g;
+            if p <= 0.0 {
+                continue;
+            }
+            for k in 0..3 {
+                f_int[3 * a + k] -= p * pl.normal[k];
+            }
+            if tangent {
+                let k = DMatrix::from_fn(3, 3, |i, j| pl.penalty * pl.normal[i] * pl.normal[j]);
+                let gd = self.dofs.element_dofs(&[a]);
+                self.scatter(&gd, &k, dfix, values, kfix);
+            }
+        }
     }
 
     fn scatter(

@@ -98,6 +98,7 @@ pub fn solve_static_nonlinear(
             dfix[g] = u0[g] + s1 * (target[g] - u0[g]) - u[g];
         }
         let mut trial_u = u.clone();
+        sys.fraction = s1;
         let mut problem = StaticResidual {
             f_ext: &f_s,
             eps: controls.zero_flux,
@@ -129,6 +130,7 @@ pub fn solve_static_nonlinear(
             Err(failure) => clock.cut_back_or_fail(model, &failure, increments.len() + 1)?,
         }
     }
+    sys.fraction = 1.0;
     if last_f_int.iter().all(|&v| v == 0.0) && !increments.is_empty() {
         // Only possible when every increment converged without iterations.
         let mut p = StaticResidual {
@@ -159,7 +161,7 @@ pub fn solve_static_nonlinear(
     })
 }
 
-pub(super) fn failure_error(model: &Model, f: Failure) -> SolveError {
+pub(crate) fn failure_error(model: &Model, f: Failure) -> SolveError {
     match f {
         Failure::Fatal(e) => e,
         other => SolveError::NotConverged {

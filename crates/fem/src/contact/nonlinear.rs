@@ -1,0 +1,177 @@
+//! Frictionless contact in large deformation: the augmented-Lagrangian iterations of
+//! [`super`] around Newton's method. Each iteration solves the whole nonlinear static step
+//! (its increments, from the start) with every held node's planes as penalty terms in the
+//! internal forces and the tangent ([`crate::solve::newton::System`]); the planes move with
+//! the load, from where the obstacle was at the start of the step (`point - shift`) to
+//! where it is at its end, so the obstacle is carried into the body as the body is
+//! loaded, not put there at once. Between iterations the multipliers, the active set and
+//! the closest points are updated as in the linear case (a node cycling round a corner
+//! held on its facets).
+
+use std::time::Instant;
+
+use super::{
+    largest_diagonal, plane_gap, update_active_set, ContactError, ContactOptions, Obstacle,
+    SlaveState,
+};
+use crate::model::{Incrementation, Step};
+use crate::solve::newton::{
+    failure_error, solve_static_nonlinear, MovingPlane, NonlinearSolution, StepStart, System,
+};
+
+/// The large-deformation solution with contact.
+#[derive(Debug, Clone)]
+pub struct NonlinearContactSolution {
+    /// The last iteration's nonlinear solution.
+    pub solution: NonlinearSolution,
+    /// Per slave node, as [`super::ContactSolution`].
+    pub active: Vec<bool>,
+    pub force: Vec<f64>,
+    pub gap: Vec<f64>,
+    pub max_penetration: f64,
+    /// Augmented-Lagrangian iterations (nonlinear solves).
+    pub iterations: usize,
+    pub penalty: f64,
+    pub time_s: f64,
+}
+
+/// Solves the nonlinear static `step` on `sys` (built for its constraints) with the
+/// `slaves` nodes kept outside `obstacle`, frictionless. The obstacle is where it is at
+/// the end of the step; `shifts[i]` is how far it moved under slave `i` during the step
+/// (zero for a fixed obstacle).
+///
+/// # Errors
+/// [`ContactError::Input`] for a plane model, slaves out of range, `shifts` of another
+/// length or bad options; [`ContactError::Solve`] as
+/// [`solve_static_nonlinear`]; [`ContactError::NotConverged`] when the iterations run out.
+pub fn solve_static_contact_nonlinear(
+    sys: &mut System,
+    step: &Step,
+    inc: &Incrementation,
+    slaves: &[usize],
+    shifts: &[[f64; 3]],
+    obstacle: &dyn Obstacle,
+    options: &ContactOptions,
+) -> Result<NonlinearContactSolution, ContactError> {
+    let t = Instant::now();
+    let input = |what: String| ContactError::Input { what };
+    let model = sys.model;
+    if model.dofs_per_node() != 3 {
+        return Err(input("only 3D models".into()));
+    }
+    if shifts.len() != slaves.len() {
+        return Err(input(format!(
+            "{} shifts for {} slave nodes",
+            shifts.len(),
+            slaves.len()
+        )));
+    }
+    if !(options.tolerance > 0.0 && options.max_iterations >= 1)
+        || options.penalty.is_some_and(|k| !(k.is_finite() && k > 0.0))
+    {
+        return Err(input(format!("invalid options {options:?}")));
+    }
+    let nn = model.mesh.num_nodes();
+    if let Some(&a) = slaves.iter().find(|&&a| a >= nn) {
+        return Err(input(format!("slave node index {a} beyond the {nn} nodes")));
+    }
+    let coords = &model.mesh.coords;
+    // a node resting on the obstacle at the start (within the tolerance of it, moved
+    // back by its shift) is held from the first solve on
+    let mut state: Vec<SlaveState> = slaves
+        .iter()
+        .zip(shifts)
+        .map(|(&a, shift)| {
+            let x = [0, 1, 2].map(|k| coords[a][k] + shift[k]);
+            let mut st = SlaveState::new(obstacle.closest(x));
+            if let Some(f) = st.frame {
+                st.gap = plane_gap(x, &f);
+                st.active = st.gap <= options.tolerance;
+            }
+            st
+        })
+        .collect();
+    let penalty = match options.penalty {
+        Some(k) => k,
+        None => {
+            // 10 times the stiffest slave dof of the tangent at rest
+            sys.planes.clear();
+            let zero = vec![0.0; sys.dofs.dofs.len()];
+            sys.assemble(&zero, true, None)
+                .map_err(|f| ContactError::from(failure_error(model, f)))?;
+            10.0 * largest_diagonal(&sys.dofs, &sys.pattern, &sys.values, slaves.iter().copied())
+        }
+    };
+    let planes_of = |state: &[SlaveState]| -> Vec<MovingPlane> {
+        slaves
+            .iter()
+            .zip(state)
+            .zip(shifts)
+            .flat_map(|((&node, st), &shift)| {
+                st.planes().map(move |(plane, lambda)| MovingPlane {
+                    node,
+                    point: plane.point,
+                    normal: plane.normal,
+                    shift,
+                    penalty,
+                    lambda,
+                })
+            })
+            .collect()
+    };
+    sys.planes = planes_of(&state);
+    let mut it = 0;
+    loop {
+        it += 1;
+        let solution =
+            solve_static_nonlinear(sys, step, inc, &StepStart::default(), &mut |_, _| {});
+        let solution = match solution {
+            Ok(s) => s,
+            Err(e) => {
+                sys.planes.clear();
+                return Err(e.into());
+            }
+        };
+        let (changed, deepest, deepest_node) = update_active_set(
+            slaves,
+            coords,
+            &solution.u,
+            obstacle,
+            penalty,
+            options.tolerance,
+            &mut state,
+        );
+        if changed == 0 && deepest <= options.tolerance {
+            sys.planes.clear();
+            return Ok(NonlinearContactSolution {
+                solution,
+                force: state.iter().map(SlaveState::force).collect(),
+                active: state
+                    .iter()
+                    .map(|st| st.active || !st.held.is_empty())
+                    .collect(),
+                gap: state.iter().map(|st| st.gap).collect(),
+                max_penetration: deepest.max(0.0),
+                iterations: it,
+                penalty,
+                time_s: t.elapsed().as_secs_f64(),
+            });
+        }
+        if it == options.max_iterations {
+            sys.planes.clear();
+            return Err(ContactError::NotConverged {
+                iterations: it,
+                penetration: deepest,
+                tolerance: options.tolerance,
+                node_label: model
+                    .mesh
+                    .node_labels
+                    .get(deepest_node)
+                    .copied()
+                    .unwrap_or(0),
+                changed,
+            });
+        }
+        sys.planes = planes_of(&state);
+    }
+}
