@@ -147,6 +147,7 @@ pub fn run(args: &Args) -> Result<()> {
         atlas: None,
         landmarks: None,
         calculix: false,
+        layers: 1,
     })?;
     // the configuration that meets every requirement of the mandibular advancement on
     // the atlas and on matched patients (README, Surgery): the layered skin, the mucosa
@@ -164,6 +165,7 @@ pub fn run(args: &Args) -> Result<()> {
         sliding: true,
         increments: 10,
         tissue: Some(crate::osteotomy::Tissue::Layered),
+        layers: 1,
     })?;
     eprintln!("maxillo demo: face atlas and the zygomaticus major at 1 N");
     let face = crate::face::demo(&args.out)?;

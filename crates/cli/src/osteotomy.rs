@@ -74,6 +74,10 @@ pub struct Args {
     /// planner's.
     #[arg(long, value_enum)]
     pub tissue: Option<Tissue>,
+    /// Element layers per tissue of the generic atlas operated on without --model, 1 ..= 8
+    /// (1: the paper's two layers); a --model deck brings its own (`face match --layers`).
+    #[arg(long, default_value_t = 1, conflicts_with_all = ["model", "response"])]
+    pub layers: usize,
 }
 
 /// The passive skin's constants (`--tissue`).
@@ -211,18 +215,64 @@ pub(crate) fn load_model(
     path: Option<&Path>,
     skin: Option<Skin>,
 ) -> Result<(Atlas, SurgeryModel, String, bool)> {
-    let mut atlas = Atlas::generate(&AtlasParams::default())?;
+    load_model_layered(path, skin, 1)
+}
+
+/// The generic atlas a patient deck was matched from: the default one with as many element
+/// layers per tissue (`face match --layers`) as give the deck's node and element counts
+/// (the default atlas when none does; [`SurgeryModel::of_patient`] then says why).
+fn atlas_of_deck(model: &maxillo_fem::model::Model) -> Result<Atlas> {
+    let (nodes, elements) = (model.mesh.num_nodes(), model.mesh.elements.len());
+    let max = crate::patient::inputs::MAX_LAYERS;
+    for layers in 1..=max {
+        let atlas = Atlas::generate(&AtlasParams {
+            layers,
+            ..AtlasParams::default()
+        })?;
+        let (n, e) = (
+            atlas.model.mesh.num_nodes(),
+            atlas.model.mesh.elements.len(),
+        );
+        if (n, e) == (nodes, elements) {
+            return Ok(atlas);
+        }
+        if n > nodes || layers == max {
+            break;
+        }
+    }
+    Ok(Atlas::generate(&AtlasParams::default())?)
+}
+
+/// As [`load_model`]; without a deck, the atlas with `layers` element layers per tissue.
+pub(crate) fn load_model_layered(
+    path: Option<&Path>,
+    skin: Option<Skin>,
+    layers: usize,
+) -> Result<(Atlas, SurgeryModel, String, bool)> {
     match path {
         None => {
+            let max = crate::patient::inputs::MAX_LAYERS;
+            if !(1..=max).contains(&layers) {
+                bail!("--layers {layers}: expected 1 ..= {max}");
+            }
+            let mut atlas = Atlas::generate(&AtlasParams {
+                layers,
+                ..AtlasParams::default()
+            })?;
             if let Some(skin) = skin {
                 skin.apply(&mut atlas.model)
                     .map_err(|e| anyhow!("the atlas: {e}"))?;
             }
             let s = SurgeryModel::of_atlas(&atlas)?;
-            Ok((atlas, s, "the generic atlas".to_string(), false))
+            let name = match layers {
+                1 => "the generic atlas".to_string(),
+                n => format!("the generic atlas, {n} element layers per tissue"),
+            };
+            Ok((atlas, s, name, false))
         }
         Some(path) => {
             let mut deck = maxillo_io::deck::read(path)?;
+            let atlas = atlas_of_deck(&deck.model)?;
             if let Some(skin) = skin {
                 skin.apply(&mut deck.model)
                     .map_err(|e| anyhow!("{}: {e}", path.display()))?;
@@ -249,7 +299,7 @@ pub fn run(a: &Args) -> Result<Value> {
         .tissue
         .or_else(|| a.response.as_deref().and_then(crate::planner::tissue_of));
     let (atlas, mut surgery, model_name, carried) =
-        load_model(cfg.model.as_deref(), tissue.map(Skin::from))?;
+        load_model_layered(cfg.model.as_deref(), tissue.map(Skin::from), a.layers)?;
     surgery.sliding = a.sliding;
     let motions = surgery.motions(&cfg.plan, &cfg.plan_source)?;
     let t_model = t.elapsed().as_secs_f64();

@@ -2,6 +2,7 @@
 //! 5 mm mandibular advancement against their ranges, setback directions, and bad plans
 //! (exit 2, the file and line named, nothing written).
 
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -657,4 +658,97 @@ fn the_planner_keeps_its_tissue_constants() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("other material constants"), "{err}");
     assert!(!refused.exists());
+}
+
+/// `face match --layers 3`: a patient model with three element layers per tissue, which
+/// `face osteotomy` recognises by its node and element counts. With the layered skin and
+/// sliding mucosa the 5 mm mandibular advancement meets its ranges and the Le Fort I's
+/// Sn/A lies in its range too (one layer per tissue, too stiff below the nose, gives 0.68 on
+/// this patient); Ls/UI does not (README, Surgery).
+#[test]
+fn a_patient_model_with_more_layers_per_tissue() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ct = tmp.path().join("head.nii.gz");
+    let o = maxillo(&[
+        "ct",
+        "phantom",
+        "--voxel",
+        "2",
+        "--class",
+        "II",
+        "--out",
+        p(&ct),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = tmp.path().join("match");
+    let o = maxillo(&[
+        "face",
+        "match",
+        "--ct",
+        p(&ct),
+        "--layers",
+        "3",
+        "--out",
+        p(&m),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let model = m.join("patient.inp");
+    let mut ratios = BTreeMap::new();
+    for (flag, name) in [
+        ("--advance-mandible", "mandible"),
+        ("--advance-maxilla", "maxilla"),
+    ] {
+        let out = tmp.path().join(name);
+        let o = maxillo(&[
+            "face",
+            "osteotomy",
+            "--model",
+            p(&model),
+            flag,
+            "5",
+            "--tissue",
+            "layered",
+            "--sliding",
+            "--out",
+            p(&out),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let s = summary(&out);
+        assert!(s["solver"]["max_penetration_mm"].as_f64().unwrap() <= 0.1);
+        for (k, v) in s["ratios"].as_object().unwrap() {
+            ratios.insert(k.clone(), v.as_f64().unwrap());
+        }
+    }
+    println!("class II, 3 layers per tissue, layered skin, sliding: {ratios:?}");
+    for (ratio, lo, hi) in [
+        ("Pg'/Pg", 0.8, 1.33),
+        ("B'/B", 0.8, 1.1),
+        ("Li/LI", 0.4, 0.9),
+        ("Sn/A", 0.2, 0.6),
+    ] {
+        assert!(
+            (lo..=hi).contains(&ratios[ratio]),
+            "{ratio} = {}",
+            ratios[ratio]
+        );
+    }
+    // the atlas's --layers is for the atlas alone, and bounded
+    for args in [
+        vec!["--model", p(&model), "--layers", "3"],
+        vec!["--layers", "9"],
+    ] {
+        let out = tmp.path().join("refused");
+        let mut all = vec![
+            "face",
+            "osteotomy",
+            "--advance-maxilla",
+            "5",
+            "--out",
+            p(&out),
+        ];
+        all.extend(args);
+        let o = maxillo(&all);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(!out.exists());
+    }
 }

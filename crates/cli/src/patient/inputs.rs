@@ -30,12 +30,21 @@ pub enum SurfaceSource {
     },
 }
 
+/// The most element layers per tissue `face match --layers` takes (and `face osteotomy`
+/// looks for in a deck).
+pub const MAX_LAYERS: usize = 8;
+
 /// The built-in atlas, or the deck `--atlas` (checked for its node sets and element shapes).
 pub(super) fn load_model(a: &MatchArgs) -> Result<Source> {
     let Some(path) = &a.atlas else {
-        return Ok(Source::Atlas(Box::new(Atlas::generate(
-            &AtlasParams::default(),
-        )?)));
+        if !(1..=MAX_LAYERS).contains(&a.layers) {
+            bail!("--layers {}: expected 1 ..= {MAX_LAYERS}", a.layers);
+        }
+        let params = AtlasParams {
+            layers: a.layers,
+            ..AtlasParams::default()
+        };
+        return Ok(Source::Atlas(Box::new(Atlas::generate(&params)?)));
     };
     let deck = maxillo_io::deck::read(path)?;
     let model = deck.model;

@@ -26,7 +26,7 @@ use serde::Serialize;
 use crate::output;
 use crate::progress::{Progress, Timings};
 
-mod inputs;
+pub(crate) mod inputs;
 mod outputs;
 
 use inputs::SurfaceSource;
@@ -65,6 +65,10 @@ pub struct MatchArgs {
     /// Write patient.inp with C3D8/C3D6 (CalculiX has no hybrid elements).
     #[arg(long)]
     pub calculix: bool,
+    /// Element layers per tissue (dermis, hypodermis) of the built-in atlas, 1 ..= 8 (1:
+    /// the paper's two layers). `face osteotomy` finds them from the deck.
+    #[arg(long, default_value_t = 1, conflicts_with = "atlas")]
+    pub layers: usize,
 }
 
 /// The model being matched: the built-in atlas (with its muscles and landmarks) or a deck.
@@ -174,7 +178,10 @@ pub fn run(a: &MatchArgs) -> Result<MatchSummary> {
             ct: path_text(&a.ct),
             skin: path_text(&a.skin),
             skull: path_text(&a.skull),
-            atlas: path_text(&a.atlas).unwrap_or_else(|| "built-in".into()),
+            atlas: path_text(&a.atlas).unwrap_or_else(|| match a.layers {
+                1 => "built-in".into(),
+                n => format!("built-in, {n} element layers per tissue"),
+            }),
             landmarks: path_text(&a.landmarks),
             skin_threshold: a.skin_threshold,
             bone_threshold: a.bone_threshold,
