@@ -129,16 +129,50 @@ fn le_fort_advancement_5mm_leaves_the_chin() {
     assert!(sn_a > 0.2 && sn_a < 1.0 && ls_ui > 0.2 && ls_ui < 1.0);
 }
 
-/// The requirement: Sn/A 0.2-0.6 and Ls/UI 0.2-0.8 after a 5 mm Le Fort I advancement.
-/// Not met yet (README, Surgery): run with `--ignored`.
+/// The atlas with three element layers per tissue, the layered skin and the mucosa
+/// sliding on the teeth: the configuration closest to the Le Fort I requirement.
+fn best_surgery() -> SurgeryModel {
+    let atlas = Atlas::generate(&AtlasParams {
+        layers: 3,
+        ..AtlasParams::default()
+    })
+    .unwrap();
+    let mut s = SurgeryModel::of_atlas(&atlas).unwrap();
+    maxillo_face::tissue::Skin::Layered
+        .apply(&mut s.model)
+        .unwrap();
+    s.sliding = true;
+    s
+}
+
+/// With three layers per tissue, the layered skin and sliding, the 5 mm Le Fort I
+/// advancement's Sn/A lies in its range (0.46; 0.55 with one layer, too stiff below the
+/// nose), the teeth stay out of the lips, the chin stays, and the mandibular advancement
+/// still meets its ranges.
 #[test]
-#[ignore = "not met: Sn/A 0.67 and Ls/UI 0.84 on the atlas (README, Surgery)"]
+fn le_fort_advancement_5mm_sn_a_in_range_with_three_layers() {
+    let s = best_surgery();
+    let (sn_a, _, pg, pen) = le_fort(&s);
+    assert!((0.2..=0.6).contains(&sn_a), "Sn/A = {sn_a}");
+    assert!(pg <= 1.0 && pen <= 0.1, "Pg' {pg} mm, penetration {pen} mm");
+    let p = run(&s, "[[move]]\nsegment = \"mandible\"\nadvance = 5.0\n");
+    assert_mandibular_ranges(&p);
+}
+
+/// The requirement: Sn/A 0.2-0.6 and Ls/UI 0.2-0.8 after a 5 mm Le Fort I advancement,
+/// with the teeth kept out of the lips. Not met (README, Surgery): Ls/UI stays at 0.83-0.91
+/// on every mesh, skin and model tried. Run with `--ignored`.
+#[test]
+#[ignore = "not met: Ls/UI 0.835 in the best configuration (README, Surgery)"]
 fn le_fort_advancement_5mm_ratios_in_range() {
-    let s = surgery();
-    let (sn_a, ls_ui, pg, _) = le_fort(&s);
+    let s = best_surgery();
+    let (sn_a, ls_ui, pg, pen) = le_fort(&s);
     assert!((0.2..=0.6).contains(&sn_a), "Sn/A = {sn_a}");
     assert!((0.2..=0.8).contains(&ls_ui), "Ls/UI = {ls_ui}");
-    assert!(pg <= 1.0, "Pg' moves {pg} mm");
+    assert!(
+        pg <= 1.0 && pen <= 0.1,
+        "Pg' moves {pg} mm, penetration {pen} mm"
+    );
 }
 
 #[test]
