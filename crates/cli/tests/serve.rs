@@ -13,7 +13,9 @@ use std::process::Command;
 use std::time::Duration;
 
 use serde_json::Value;
-use serve_support::{close, floats, get, http, http_with, p, planner_dir, post, start, BIN};
+use serve_support::{
+    close, floats, get, http, http_with, p, planner_dir, post, start, start_with, BIN,
+};
 
 /// A plan moving all three segments, rotations about default and landmark pivots.
 const PLAN: &str = r#"
@@ -391,6 +393,35 @@ fn full_solve_and_its_difference_from_the_fast_prediction() {
             l["name"].as_str().unwrap(),
         );
     }
+}
+
+/// `serve --sliding`: the full solve keeps the mucosa out of the advanced upper teeth
+/// (contact in large deformation), where without it the lips lie 2.9 mm inside them.
+#[test]
+fn full_solve_with_sliding_mucosa() {
+    let plan = "[[move]]\nsegment = \"maxilla\"\nadvance = 5.0\n";
+    let mut depth = Vec::new();
+    for extra in [&[][..], &["--sliding"][..]] {
+        let server = start_with(extra);
+        let a = post(&server, "/api/solve", plan);
+        assert_eq!(a.status, 200, "{}", a.text());
+        let s = a.json();
+        assert_eq!(s["solver"]["sliding"], !extra.is_empty());
+        assert!(s["analysis"]
+            .as_str()
+            .unwrap()
+            .contains(if extra.is_empty() {
+                "(no contact)"
+            } else {
+                "(contact)"
+            }));
+        depth.push(s["solver"]["max_penetration_mm"].as_f64().unwrap());
+    }
+    println!(
+        "full solve, 5 mm Le Fort I: penetration free {:.3} mm, sliding {:.3} mm",
+        depth[0], depth[1]
+    );
+    assert!(depth[0] > 1.0 && depth[1] <= 0.1, "{depth:?}");
 }
 
 #[test]

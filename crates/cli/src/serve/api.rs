@@ -229,7 +229,10 @@ pub(crate) async fn solve(State(s): State<Shared>, body: Bytes) -> Result<Respon
     let (u, landmarks, _) = fast(&s, &motions);
     let diff = difference(&s, &full.u, &u, &full.landmarks, &landmarks);
     Ok(json_response(&json!({
-        "analysis": format!("nonlinear static (NLGEOM, total Lagrangian), neo-Hookean skin and hyperelastic muscles, {SOLVE_INCREMENTS} increments, exact rotations"),
+        "analysis": format!(
+            "nonlinear static (NLGEOM, total Lagrangian), neo-Hookean skin and hyperelastic muscles, {SOLVE_INCREMENTS} increments, exact rotations, {}",
+            if full.solve.sliding { "the mucosa sliding on the moving bone and teeth (contact)" } else { "the mucosa free (no contact)" }
+        ),
         "units": "mm; DICOM LPS",
         "max_displacement_mm": max_magnitude(&full.u),
         "landmarks": landmarks_json(&full.landmarks),

@@ -1,7 +1,7 @@
 //! `maxillo serve`: the surgical planner in the browser, served on 127.0.0.1 only.
 //!
 //! ```text
-//! maxillo serve [--model DIR] [--tissue paper|layered] [--port 0]
+//! maxillo serve [--model DIR] [--tissue paper|layered] [--sliding] [--port 0]
 //! ```
 //!
 //! `--model` names a `face planner` output folder (its unit responses are read, and the
@@ -35,6 +35,11 @@ pub struct Args {
     /// planner` folder brings its own).
     #[arg(long, value_enum)]
     pub tissue: Option<crate::osteotomy::Tissue>,
+    /// The full solve keeps the mucosa and the released tissue out of the moving bone and
+    /// teeth (contact in large deformation, as `face osteotomy --nonlinear --sliding`); the
+    /// fast prediction stays linear with the mucosa free.
+    #[arg(long)]
+    pub sliding: bool,
     /// The port on 127.0.0.1; 0 takes any free port (the URL printed names it).
     #[arg(long, default_value_t = 0)]
     pub port: u16,
@@ -106,15 +111,20 @@ fn source(model: Option<&Path>) -> Result<Source> {
 }
 
 /// Loads the model and its responses.
-fn load(model: Option<&Path>, tissue: Option<crate::osteotomy::Tissue>) -> Result<Loaded> {
+fn load(
+    model: Option<&Path>,
+    tissue: Option<crate::osteotomy::Tissue>,
+    sliding: bool,
+) -> Result<Loaded> {
     let (deck, dir) = match source(model)? {
         Source::Atlas => (None, None),
         Source::Planner { dir, deck } => (deck, Some(dir)),
         Source::Patient(deck) => (Some(deck), None),
     };
     let tissue = tissue.or_else(|| dir.as_deref().and_then(crate::planner::tissue_of));
-    let (atlas, surgery, name, _) =
+    let (atlas, mut surgery, name, _) =
         crate::osteotomy::load_model(deck.as_deref(), tissue.map(Into::into))?;
+    surgery.sliding = sliding;
     let (planner, responses_from) = match &dir {
         Some(dir) => (
             crate::planner::load(dir, &surgery)?,
@@ -139,7 +149,7 @@ fn load(model: Option<&Path>, tissue: Option<crate::osteotomy::Tissue>) -> Resul
 /// `maxillo serve`: loads, binds 127.0.0.1, prints the URL and serves until interrupted.
 pub fn run(a: &Args) -> Result<()> {
     crate::output::set_phase("loading the model for the planner");
-    let loaded = load(a.model.as_deref(), a.tissue)?;
+    let loaded = load(a.model.as_deref(), a.tissue, a.sliding)?;
     crate::output::set_phase("serving the planner");
     server::serve(loaded, a.port)
 }

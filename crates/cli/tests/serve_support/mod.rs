@@ -52,8 +52,14 @@ impl Drop for Server {
 }
 
 pub fn start() -> Server {
+    start_with(&[])
+}
+
+/// A server on the planner folder with `extra` flags.
+pub fn start_with(extra: &[&str]) -> Server {
     let child = Command::new(BIN)
         .args(["serve", "--model", p(planner_dir()), "--port", "0"])
+        .args(extra)
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
         .spawn()
