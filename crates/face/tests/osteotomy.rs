@@ -304,22 +304,31 @@ fn planner_equals_the_linear_solve() {
     }
 }
 
+/// The linear and the large-deformation (10 increments) predictions of the motions.
+fn linear_and_nonlinear(
+    s: &SurgeryModel,
+    motions: &[maxillo_face::osteotomy::RigidMotion],
+) -> (Prediction, Prediction) {
+    let lin = s
+        .predict(motions, Kinematics::Exact, Deformation::Linear)
+        .unwrap();
+    let nl = s
+        .predict(
+            motions,
+            Kinematics::Exact,
+            Deformation::Nonlinear { increments: 10 },
+        )
+        .unwrap();
+    (lin, nl)
+}
+
 #[test]
 fn linear_and_nonlinear_agree_small_and_differ_large() {
     let s = surgery();
     for (mm, small) in [(1.0, true), (10.0, false)] {
         let plan = Plan::advance(Segment::Mandible, mm);
         let motions = s.motions(&plan, "shortcut").unwrap();
-        let lin = s
-            .predict(&motions, Kinematics::Exact, Deformation::Linear)
-            .unwrap();
-        let nl = s
-            .predict(
-                &motions,
-                Kinematics::Exact,
-                Deformation::Nonlinear { increments: 10 },
-            )
-            .unwrap();
+        let (lin, nl) = linear_and_nonlinear(&s, &motions);
         let mut worst: (f64, f64, String) = (0.0, 0.0, String::new());
         for (a, b) in lin.landmarks.iter().zip(&nl.landmarks) {
             if a.kind != "soft" {
@@ -364,16 +373,7 @@ fn nonlinear_sliding_keeps_the_mucosa_out_of_the_teeth() {
     for segment in [Segment::Mandible, Segment::Maxilla] {
         for mm in [1.0, 5.0] {
             let motions = s.motions(&Plan::advance(segment, mm), "shortcut").unwrap();
-            let lin = s
-                .predict(&motions, Kinematics::Exact, Deformation::Linear)
-                .unwrap();
-            let nl = s
-                .predict(
-                    &motions,
-                    Kinematics::Exact,
-                    Deformation::Nonlinear { increments: 10 },
-                )
-                .unwrap();
+            let (lin, nl) = linear_and_nonlinear(&s, &motions);
             let pen = nl.solve.max_penetration_mm.unwrap();
             let worst = lin
                 .landmarks

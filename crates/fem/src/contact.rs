@@ -328,14 +328,12 @@ pub fn solve_static_contact_tied(
         );
         if changed == 0 && deepest <= options.tolerance {
             solver.release();
+            let (active, force, gap) = outcome(&state);
             return Ok(ContactSolution {
                 u,
-                force: state.iter().map(SlaveState::force).collect(),
-                active: state
-                    .iter()
-                    .map(|st| st.active || !st.held.is_empty())
-                    .collect(),
-                gap: state.iter().map(|st| st.gap).collect(),
+                force,
+                active,
+                gap,
                 max_penetration: deepest.max(0.0),
                 iterations: it,
                 penalty,
@@ -344,18 +342,14 @@ pub fn solve_static_contact_tied(
             });
         }
         if it == options.max_iterations {
-            return Err(ContactError::NotConverged {
-                iterations: it,
-                penetration: deepest,
-                tolerance: options.tolerance,
-                node_label: model
-                    .mesh
-                    .node_labels
-                    .get(deepest_node)
-                    .copied()
-                    .unwrap_or(0),
+            return Err(not_settled(
+                model,
+                it,
+                deepest,
+                deepest_node,
                 changed,
-            });
+                options,
+            ));
         }
     }
     Err(ContactError::NotConverged {
@@ -377,14 +371,12 @@ struct Prepared {
     penalty: f64,
 }
 
-/// Checks the input and assembles the system without contact.
-fn prepare(
+/// Refuses a model that is not 3D, bad options and slave nodes out of range.
+fn check_input<'a>(
     model: &Model,
-    step: &Step,
-    slaves: &[usize],
-    ties: &[Tie],
+    mut slaves: impl Iterator<Item = &'a usize>,
     options: &ContactOptions,
-) -> Result<Prepared, ContactError> {
+) -> Result<(), ContactError> {
     let input = |what: String| ContactError::Input { what };
     if model.dofs_per_node() != 3 {
         return Err(input("only 3D models".into()));
@@ -395,13 +387,56 @@ fn prepare(
         return Err(input(format!("invalid options {options:?}")));
     }
     let nn = model.mesh.num_nodes();
-    if let Some(&a) = slaves
-        .iter()
-        .chain(ties.iter().map(|t| &t.node))
-        .find(|&&a| a >= nn)
-    {
+    if let Some(&a) = slaves.find(|&&a| a >= nn) {
         return Err(input(format!("slave node index {a} beyond the {nn} nodes")));
     }
+    Ok(())
+}
+
+/// The error of iterations that ran out after `it`, the deepest penetration at a slave
+/// node (index `node`) and `changed` nodes still changing state.
+fn not_settled(
+    model: &Model,
+    it: usize,
+    deepest: f64,
+    node: usize,
+    changed: usize,
+    options: &ContactOptions,
+) -> ContactError {
+    ContactError::NotConverged {
+        iterations: it,
+        penetration: deepest,
+        tolerance: options.tolerance,
+        node_label: model.mesh.node_labels.get(node).copied().unwrap_or(0),
+        changed,
+    }
+}
+
+/// Per slave node: whether it touches, its normal force and its gap.
+fn outcome(state: &[SlaveState]) -> (Vec<bool>, Vec<f64>, Vec<f64>) {
+    (
+        state
+            .iter()
+            .map(|st| st.active || !st.held.is_empty())
+            .collect(),
+        state.iter().map(SlaveState::force).collect(),
+        state.iter().map(|st| st.gap).collect(),
+    )
+}
+
+/// Checks the input and assembles the system without contact.
+fn prepare(
+    model: &Model,
+    step: &Step,
+    slaves: &[usize],
+    ties: &[Tie],
+    options: &ContactOptions,
+) -> Result<Prepared, ContactError> {
+    check_input(
+        model,
+        slaves.iter().chain(ties.iter().map(|t| &t.node)),
+        options,
+    )?;
     check_elements(model)?;
     let prescribed = prescribed_of(model, step);
     let mut dofs = DofMap::new(&model.mesh, 3, &prescribed);

@@ -11,8 +11,8 @@
 use std::time::Instant;
 
 use super::{
-    largest_diagonal, plane_gap, update_active_set, ContactError, ContactOptions, Obstacle,
-    SlaveState,
+    check_input, largest_diagonal, not_settled, outcome, plane_gap, update_active_set,
+    ContactError, ContactOptions, Obstacle, SlaveState,
 };
 use crate::model::{Incrementation, Step};
 use crate::solve::newton::{
@@ -54,26 +54,12 @@ pub fn solve_static_contact_nonlinear(
     options: &ContactOptions,
 ) -> Result<NonlinearContactSolution, ContactError> {
     let t = Instant::now();
-    let input = |what: String| ContactError::Input { what };
     let model = sys.model;
-    if model.dofs_per_node() != 3 {
-        return Err(input("only 3D models".into()));
-    }
+    check_input(model, slaves.iter(), options)?;
     if shifts.len() != slaves.len() {
-        return Err(input(format!(
-            "{} shifts for {} slave nodes",
-            shifts.len(),
-            slaves.len()
-        )));
-    }
-    if !(options.tolerance > 0.0 && options.max_iterations >= 1)
-        || options.penalty.is_some_and(|k| !(k.is_finite() && k > 0.0))
-    {
-        return Err(input(format!("invalid options {options:?}")));
-    }
-    let nn = model.mesh.num_nodes();
-    if let Some(&a) = slaves.iter().find(|&&a| a >= nn) {
-        return Err(input(format!("slave node index {a} beyond the {nn} nodes")));
+        return Err(ContactError::Input {
+            what: format!("{} shifts for {} slave nodes", shifts.len(), slaves.len()),
+        });
     }
     let coords = &model.mesh.coords;
     // a node resting on the obstacle at the start (within the tolerance of it, moved
@@ -143,14 +129,12 @@ pub fn solve_static_contact_nonlinear(
         );
         if changed == 0 && deepest <= options.tolerance {
             sys.planes.clear();
+            let (active, force, gap) = outcome(&state);
             return Ok(NonlinearContactSolution {
                 solution,
-                force: state.iter().map(SlaveState::force).collect(),
-                active: state
-                    .iter()
-                    .map(|st| st.active || !st.held.is_empty())
-                    .collect(),
-                gap: state.iter().map(|st| st.gap).collect(),
+                force,
+                active,
+                gap,
                 max_penetration: deepest.max(0.0),
                 iterations: it,
                 penalty,
@@ -159,18 +143,14 @@ pub fn solve_static_contact_nonlinear(
         }
         if it == options.max_iterations {
             sys.planes.clear();
-            return Err(ContactError::NotConverged {
-                iterations: it,
-                penetration: deepest,
-                tolerance: options.tolerance,
-                node_label: model
-                    .mesh
-                    .node_labels
-                    .get(deepest_node)
-                    .copied()
-                    .unwrap_or(0),
+            return Err(not_settled(
+                model,
+                it,
+                deepest,
+                deepest_node,
                 changed,
-            });
+                options,
+            ));
         }
         sys.planes = planes_of(&state);
     }
