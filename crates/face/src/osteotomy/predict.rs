@@ -538,6 +538,8 @@ impl SurgeryModel {
         let moved = self.surface.moved(self, motions, Kinematics::Exact);
         let mut contact_iterations = 0;
         let (mut contact_nodes, mut tied_nodes) = (0, 0);
+        // the increments of a large-deformation contact solve's first iteration
+        let mut first_increments = None;
         let (u, equations, increments) = match deformation {
             Deformation::Linear => {
                 // sliding: the released tissue in contact too (it may leave the bone and
@@ -633,9 +635,11 @@ impl SurgeryModel {
                     )?;
                     contact_iterations = c.iterations;
                     contact_nodes = slaves.len();
+                    first_increments = Some(c.increments);
                     c.solution
                 };
-                (s.u, s.equations, s.increments.len())
+                let n = first_increments.unwrap_or(s.increments.len());
+                (s.u, s.equations, n)
             }
         };
         let (landmarks, ratios) = self.assess(motions, kinematics, &u);

@@ -1,12 +1,14 @@
 //! Frictionless contact in large deformation: the augmented-Lagrangian iterations of
-//! [`super`] around Newton's method. Each iteration solves the whole nonlinear static step
-//! (its increments, from the start) with every held node's planes as penalty terms in the
-//! internal forces and the tangent ([`crate::solve::newton::System`]); the planes move with
-//! the load, from where the obstacle was at the start of the step (`point - shift`) to
-//! where it is at its end, so the obstacle is carried into the body as the body is
-//! loaded, not put there at once. Between iterations the multipliers, the active set and
-//! the closest points are updated as in the linear case (a node cycling round a corner
-//! held on its facets).
+//! [`super`] around Newton's method, every held node's planes penalty terms of the
+//! internal forces and the tangent ([`crate::solve::newton::System`]). The first iteration
+//! solves the whole nonlinear static step from its start, the planes moving with the load
+//! from where the obstacle was at the start (`point - shift`) to where it is at the end,
+//! so the obstacle is carried into the body as the body is loaded, not put there at once.
+//! The later ones start from the previous solution with the planes at the step's end, in
+//! one increment (the laws are hyperelastic and the contact frictionless: the equilibrium
+//! does not depend on the path to it), and fall back to the whole step from its start.
+//! Between iterations the multipliers, the active set and the closest points are updated
+//! as in the linear case (a node cycling round a corner held on its facets).
 
 use std::time::Instant;
 
@@ -31,6 +33,9 @@ pub struct NonlinearContactSolution {
     pub max_penetration: f64,
     /// Augmented-Lagrangian iterations (nonlinear solves).
     pub iterations: usize,
+    /// The increments of the first solve, from the step's start (the later ones start
+    /// from the previous solution in one increment).
+    pub increments: usize,
     pub penalty: f64,
     pub time_s: f64,
 }
@@ -107,17 +112,20 @@ pub fn solve_static_contact_nonlinear(
     };
     sys.planes = planes_of(&state);
     let mut it = 0;
+    let mut last: Option<NonlinearSolution> = None;
+    let mut increments = 0;
     loop {
         it += 1;
-        let solution =
-            solve_static_nonlinear(sys, step, inc, &StepStart::default(), &mut |_, _| {});
-        let solution = match solution {
+        let solution = match solve_pass(sys, step, inc, last.as_ref()) {
             Ok(s) => s,
             Err(e) => {
                 sys.planes.clear();
                 return Err(e.into());
             }
         };
+        if it == 1 {
+            increments = solution.increments.len();
+        }
         let (changed, deepest, deepest_node) = update_active_set(
             slaves,
             coords,
@@ -137,6 +145,7 @@ pub fn solve_static_contact_nonlinear(
                 gap,
                 max_penetration: deepest.max(0.0),
                 iterations: it,
+                increments,
                 penalty,
                 time_s: t.elapsed().as_secs_f64(),
             });
@@ -153,5 +162,38 @@ pub fn solve_static_contact_nonlinear(
             ));
         }
         sys.planes = planes_of(&state);
+        last = Some(solution);
     }
+}
+
+/// One solve with the current planes. After the first it starts from the previous
+/// solution, the planes at the step's end, in one increment (cut back as needed): the
+/// laws are hyperelastic and the contact frictionless, so the equilibrium does not depend
+/// on the path to it. Should that fail, the step is solved again from its start, the
+/// planes moving with the load.
+fn solve_pass(
+    sys: &mut System,
+    step: &Step,
+    inc: &Incrementation,
+    last: Option<&NonlinearSolution>,
+) -> Result<NonlinearSolution, crate::solve::SolveError> {
+    if let Some(last) = last {
+        let whole = Incrementation {
+            initial: inc.total,
+            maximum: inc.total,
+            direct: false,
+            ..*inc
+        };
+        let start = StepStart {
+            u: Some(last.u.clone()),
+            f_ext: Some(last.f_ext.clone()),
+        };
+        sys.planes_at_end = true;
+        let warm = solve_static_nonlinear(sys, step, &whole, &start, &mut |_, _| {});
+        sys.planes_at_end = false;
+        if let Ok(s) = warm {
+            return Ok(s);
+        }
+    }
+    solve_static_nonlinear(sys, step, inc, &StepStart::default(), &mut |_, _| {})
 }

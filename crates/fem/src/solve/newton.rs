@@ -189,6 +189,9 @@ pub struct System<'m> {
     /// The load fraction of the state assembled (where the planes are), 1 outside a
     /// static step.
     pub(crate) fraction: f64,
+    /// The planes stay where they are at the end of the step whatever the fraction (a
+    /// solve that starts from the step's end).
+    pub(crate) planes_at_end: bool,
 }
 
 /// A node held outside a plane that moves with the load: at load fraction `s` the plane
@@ -292,6 +295,7 @@ impl<'m> System<'m> {
             deadline: options.deadline,
             planes: Vec::new(),
             fraction: 1.0,
+            planes_at_end: false,
         })
     }
 
@@ -426,7 +430,11 @@ impl<'m> System<'m> {
         kfix: &mut [f64],
     ) {
         let coords = &self.model.mesh.coords;
-        let back = 1.0 - self.fraction;
+        let back = if self.planes_at_end {
+            0.0
+        } else {
+            1.0 - self.fraction
+        };
         for pl in &self.planes {
             let a = pl.node;
             let g: f64 = (0..3)
