@@ -424,6 +424,49 @@ fn full_solve_with_sliding_mucosa() {
     assert!(depth[0] > 1.0 && depth[1] <= 0.1, "{depth:?}");
 }
 
+/// `POST /api/check` (what the page asks after each move) and `/api/predict` say when the
+/// fast prediction, linear with the mucosa free, puts soft tissue inside the moved teeth,
+/// with the depth `face osteotomy --response` reports.
+#[test]
+fn the_fast_prediction_warns_of_tissue_inside_the_teeth() {
+    let server = start();
+    let plan = "[[move]]\nsegment = \"mandible\"\nadvance = 5.0\n";
+    let c = post(&server, "/api/check", plan).json();
+    let depth = c["max_penetration_mm"].as_f64().unwrap();
+    assert!(depth > 0.5, "{depth}");
+    assert!(
+        c["warnings"][0].as_str().unwrap().contains("--sliding"),
+        "{c}"
+    );
+    assert_eq!(c["clinical_check"].as_array().unwrap().len(), 5);
+    let predicted = post(&server, "/api/predict", plan).json();
+    assert_eq!(predicted["max_penetration_mm"], c["max_penetration_mm"]);
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("fast");
+    let run = Command::new(BIN)
+        .args(["face", "osteotomy", "--advance-mandible", "5", "--response"])
+        .args([p(planner_dir()), "--out", p(&out)])
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    close(
+        &[depth],
+        &[summary["solver"]["max_penetration_mm"].as_f64().unwrap()],
+        1e-9,
+        "penetration",
+    );
+    // nothing moved, nothing to warn of
+    let still = post(&server, "/api/check", "[[move]]\nsegment = \"mandible\"\n").json();
+    assert_eq!(still["max_penetration_mm"], 0.0);
+    assert!(still["warnings"].as_array().unwrap().is_empty());
+}
+
 #[test]
 fn bad_flags_exit_2_with_a_message() {
     let tmp = tempfile::tempdir().unwrap();

@@ -128,6 +128,20 @@
     return ms;
   }
 
+  // ---- what the server says of the plan (soft tissue inside the bone), after a pause ---
+  let checkTimer = null;
+  function check() {
+    clearTimeout(checkTimer);
+    checkTimer = setTimeout(async () => {
+      try {
+        const s = await (await post('/api/check', 'the check')).json();
+        $('check').textContent = s.warnings.join(' ');
+      } catch (e) {
+        $('check').textContent = e.message;
+      }
+    }, 300);
+  }
+
   let pending = false;
   function schedule() {
     if (pending) return;
@@ -171,8 +185,8 @@
           '" step="' + (unit === 'mm' ? 0.1 : 0.5) + '" value="0" name="' + seg + '.' + f + '"><output>0.0</output>';
         const input = row.querySelector('input');
         sliders[seg + '.' + f] = { input: input, out: row.querySelector('output') };
-        input.addEventListener('input', () => { setValue(seg, f, parseFloat(input.value)); schedule(); });
-        input.addEventListener('dblclick', () => { setValue(seg, f, 0); schedule(); });
+        input.addEventListener('input', () => { setValue(seg, f, parseFloat(input.value)); schedule(); check(); });
+        input.addEventListener('dblclick', () => { setValue(seg, f, 0); schedule(); check(); });
         fs.appendChild(row);
       }
       box.appendChild(fs);
@@ -279,7 +293,7 @@
     return moved;
   }
 
-  var skin = M.tissue && M.tissue.dermis_young_kpa != null
+  const skin = M.tissue && M.tissue.dermis_young_kpa != null
     ? '; skin: dermis ' + M.tissue.dermis_young_kpa.toFixed(0) + ' kPa, hypodermis ' + M.tissue.hypodermis_young_kpa.toFixed(0) + ' kPa'
     : '';
   $('model-name').textContent = M.model + ', ' + M.responses_from + skin;
@@ -287,6 +301,7 @@
   controls();
   update();
   if (applyQuery()) {
+    check();
     // ?repeat=N: the move's update N times more; the page reports the median.
     const n = Math.min(Math.max(parseInt(new URLSearchParams(window.location.search).get('repeat'), 10) || 0, 0), 50);
     const times = [update()];

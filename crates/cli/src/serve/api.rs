@@ -4,6 +4,9 @@
 //!
 //! - `POST /api/predict`: the fast prediction (the unit responses combined, as `face
 //!   osteotomy --response`): every node's displacement, the landmarks and the ratios.
+//! - `POST /api/check`: how deep the fast prediction puts soft tissue inside the moved
+//!   bone and teeth, with a warning beyond 0.1 mm, and the ratios (the page asks after
+//!   each move).
 //! - `POST /api/solve`: the full large-deformation solve of `face osteotomy --nonlinear`
 //!   (off the async executor), and its difference from the fast prediction.
 //! - `POST /api/skin.stl`: the predicted skin, binary STL (as `skin_after.stl`).
@@ -122,13 +125,48 @@ fn max_magnitude(u: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// How deep the fast prediction `u` of the motions puts soft tissue inside the moved bone
+/// and teeth, mm, and the warning when that is beyond what sliding allows.
+fn penetration(s: &AppState, motions: &[RigidMotion], u: &[f64]) -> (f64, Vec<String>) {
+    let surgery = &s.loaded.surgery;
+    let moved = surgery.surface.moved(surgery, motions, Kinematics::Exact);
+    let depth = surgery.penetration(&moved, u);
+    let warnings = if depth > CHECK_DEPTH {
+        vec![format!(
+            "the fast prediction puts soft tissue {depth:.2} mm inside the moved bone or teeth (linear, the mucosa free): the full solve of `maxillo serve --sliding` keeps it out"
+        )]
+    } else {
+        Vec::new()
+    };
+    (depth, warnings)
+}
+
+/// Penetration beyond this is warned about, mm (as `face osteotomy` does).
+const CHECK_DEPTH: f64 = 0.1;
+
+/// `POST /api/check`: what the fast prediction of the plan leaves outside the model's
+/// validity (soft tissue inside the bone or teeth), without the displacements.
+pub(crate) async fn check(State(s): State<Shared>, body: Bytes) -> Result<Response, ApiError> {
+    let (_, motions) = plan_of(&s, &body)?;
+    let (u, _, ratios) = fast(&s, &motions);
+    let (depth, warnings) = penetration(&s, &motions, &u);
+    Ok(json_response(&json!({
+        "max_penetration_mm": depth,
+        "warnings": warnings,
+        "clinical_check": ratios_json(&ratios),
+    })))
+}
+
 /// `POST /api/predict`.
 pub(crate) async fn predict(State(s): State<Shared>, body: Bytes) -> Result<Response, ApiError> {
     let (_, motions) = plan_of(&s, &body)?;
     let t = Instant::now();
     let (u, landmarks, ratios) = fast(&s, &motions);
     let time_s = t.elapsed().as_secs_f64();
+    let (depth, warnings) = penetration(&s, &motions, &u);
     Ok(json_response(&json!({
+        "max_penetration_mm": depth,
+        "warnings": warnings,
         "prediction": "combination of the unit responses (small rotations linearised)",
         "units": "mm; DICOM LPS",
         "motions": motions,

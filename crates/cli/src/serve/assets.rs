@@ -103,7 +103,7 @@ pub(crate) async fn fallback(uri: Uri) -> ApiError {
     ApiError::new(
         StatusCode::NOT_FOUND,
         format!(
-            "{path}: no such page (the planner serves /, /planner.js, /view.js, /planner.css, /model.js and /api/model, /api/predict, /api/solve, /api/skin.stl, /api/plan.toml)"
+            "{path}: no such page (the planner serves /, /planner.js, /view.js, /planner.css, /model.js and /api/model, /api/predict, /api/check, /api/solve, /api/skin.stl, /api/plan.toml)"
         ),
     )
 }

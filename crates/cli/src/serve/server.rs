@@ -6,7 +6,7 @@
 //! |---|---|
 //! | `GET /`, `/planner.js`, `/view.js`, `/planner.css` | the page ([`super::assets`]) |
 //! | `GET /model.js`, `GET /api/model` | the model, its surfaces and unit responses ([`super::scene`]) |
-//! | `POST /api/predict`, `/api/solve`, `/api/skin.stl`, `/api/plan.toml` | [`super::api`] |
+//! | `POST /api/predict`, `/api/check`, `/api/solve`, `/api/skin.stl`, `/api/plan.toml` | [`super::api`] |
 //!
 //! Anything else is `404`, a path that climbs (`..`, also encoded) `400`.
 
@@ -94,6 +94,7 @@ fn router(state: Shared) -> Router {
         .route("/model.js", get(assets::model_script))
         .route("/api/model", get(api::model))
         .route("/api/predict", post(api::predict))
+        .route("/api/check", post(api::check))
         .route("/api/solve", post(api::solve))
         .route("/api/skin.stl", post(api::skin_stl))
         .route("/api/plan.toml", post(api::plan_toml))
