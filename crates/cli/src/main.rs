@@ -183,6 +183,7 @@ fn main() -> ExitCode {
     });
     output::install_interrupt_handler();
     let result = run(cli.command, &inv);
+    output::wait_if_interrupted();
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {

@@ -11,7 +11,7 @@
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 
 use anyhow::{bail, Context, Result};
@@ -54,9 +54,31 @@ fn one_line(s: &str) -> String {
 }
 
 /// Creates a directory (and its parents).
+///
+/// # Errors
+/// It cannot be created, or the run is being interrupted (a folder made now could be a
+/// staging folder the interrupt has just removed, made anew).
 pub fn ensure_dir(dir: &Path) -> Result<()> {
+    if INTERRUPTED.load(Ordering::SeqCst) {
+        bail!("interrupted: {} not created", dir.display());
+    }
     fs::create_dir_all(dir).with_context(|| format!("cannot create directory {}", dir.display()))
 }
+
+/// When an interrupt is being handled, waits for its handler, which removes the staging
+/// folders and exits with code 130 (a run that failed because of the interrupt must not
+/// exit first, with its folders half removed).
+pub fn wait_if_interrupted() {
+    while INTERRUPTED.load(Ordering::SeqCst) {
+        std::thread::sleep(INTERRUPT_GRACE);
+    }
+}
+
+/// Set when SIGINT/SIGTERM arrives: no folder is created after it.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+/// How long the interrupt lets writes already under way finish before removing their
+/// folders, and again before looking for folders they made anew.
+const INTERRUPT_GRACE: std::time::Duration = std::time::Duration::from_millis(100);
 
 /// Staging folders of this process still being written, removed on SIGINT/SIGTERM.
 static ACTIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
@@ -78,8 +100,13 @@ pub fn set_phase(phase: &str) {
 /// stopped, and exits with code 130.
 pub fn install_interrupt_handler() {
     let _ = ctrlc::set_handler(|| {
-        if let Ok(dirs) = ACTIVE.lock() {
-            for d in dirs.iter() {
+        // no new folder from here on; writes under way finish or fail, then their
+        // folders go, twice over for any a writer made anew in between
+        INTERRUPTED.store(true, Ordering::SeqCst);
+        for _ in 0..2 {
+            std::thread::sleep(INTERRUPT_GRACE);
+            let dirs = ACTIVE.lock().map(|d| d.clone()).unwrap_or_default();
+            for d in &dirs {
                 remove_while_written(d);
             }
         }
@@ -133,6 +160,9 @@ fn sibling(path: &Path, kind: &str) -> PathBuf {
 /// Creates a uniquely named hidden folder beside `path` (in the same parent, so renames stay
 /// on one file system).
 fn staging_dir(path: &Path) -> Result<PathBuf> {
+    if INTERRUPTED.load(Ordering::SeqCst) {
+        bail!("interrupted: no folder for {} created", path.display());
+    }
     let parent = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
