@@ -49,6 +49,22 @@ fn vtu_displacements(path: &Path) -> Vec<f64> {
         .collect()
 }
 
+/// `face osteotomy ARGS --out OUT`, which must succeed; its summary.
+fn osteotomy(args: &[&str], out: &Path) -> Value {
+    let run = Command::new(BIN)
+        .args(["face", "osteotomy"])
+        .args(args)
+        .args(["--out", p(out)])
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
 #[test]
 fn prediction_equals_face_osteotomy_response() {
     let server = start();
@@ -359,26 +375,7 @@ fn full_solve_and_its_difference_from_the_fast_prediction() {
     let tmp = tempfile::tempdir().unwrap();
     let file = tmp.path().join("plan.toml");
     std::fs::write(&file, plan).unwrap();
-    let out = tmp.path().join("nl");
-    let run = Command::new(BIN)
-        .args([
-            "face",
-            "osteotomy",
-            "--nonlinear",
-            "--plan",
-            p(&file),
-            "--out",
-            p(&out),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let summary: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = osteotomy(&["--nonlinear", "--plan", p(&file)], &tmp.path().join("nl"));
     for (l, m) in s["landmarks"]
         .as_array()
         .unwrap()
@@ -442,19 +439,10 @@ fn the_fast_prediction_warns_of_tissue_inside_the_teeth() {
     let predicted = post(&server, "/api/predict", plan).json();
     assert_eq!(predicted["max_penetration_mm"], c["max_penetration_mm"]);
     let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("fast");
-    let run = Command::new(BIN)
-        .args(["face", "osteotomy", "--advance-mandible", "5", "--response"])
-        .args([p(planner_dir()), "--out", p(&out)])
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    let summary = osteotomy(
+        &["--advance-mandible", "5", "--response", p(planner_dir())],
+        &tmp.path().join("fast"),
     );
-    let summary: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     close(
         &[depth],
         &[summary["solver"]["max_penetration_mm"].as_f64().unwrap()],
