@@ -58,8 +58,9 @@ pub struct Args {
     pub nonlinear: bool,
     /// The lips' and cheeks' inner surfaces over the teeth slide without friction on the
     /// model's moving bone and teeth surface (contact) instead of being free; with
-    /// --nonlinear in large deformation too.
-    #[arg(long, conflicts_with = "response")]
+    /// --nonlinear in large deformation too; with --response the planner's (`face planner
+    /// --sliding`), which it brings without the flag.
+    #[arg(long)]
     pub sliding: bool,
     /// Predict from the unit responses `maxillo face planner` wrote in this folder (linear,
     /// small rotations linearised) instead of solving.
@@ -300,12 +301,16 @@ pub fn run(a: &Args) -> Result<Value> {
         .or_else(|| a.response.as_deref().and_then(crate::planner::tissue_of));
     let (atlas, mut surgery, model_name, carried) =
         load_model_layered(cfg.model.as_deref(), tissue.map(Skin::from), a.layers)?;
-    surgery.sliding = a.sliding;
+    // and the mucosa they were solved with
+    surgery.sliding = a.sliding
+        || a.response
+            .as_deref()
+            .is_some_and(crate::planner::sliding_of);
     let motions = surgery.motions(&cfg.plan, &cfg.plan_source)?;
     let t_model = t.elapsed().as_secs_f64();
     let p = match &a.response {
         None => surgery.predict(&motions, Kinematics::Exact, cfg.deformation)?,
-        Some(dir) => crate::planner::load(dir, &surgery)?.prediction(&surgery, &motions),
+        Some(dir) => crate::planner::load(dir, &surgery)?.prediction(&surgery, &motions)?,
     };
     output::check_finite("the predicted displacements", &p.u)?;
     let written = outputs::write_files(&a.out, &atlas, &surgery, &p)?;
@@ -326,8 +331,13 @@ pub fn run(a: &Args) -> Result<Value> {
         prediction: match &a.response {
             None => "full solve".to_string(),
             Some(d) => format!(
-                "combination of the unit responses in {} (small rotations linearised)",
-                d.display()
+                "combination of the unit responses in {}{} (small rotations linearised)",
+                d.display(),
+                if p.solve.sliding {
+                    ", the mucosa sliding in contact on the flexibility"
+                } else {
+                    ""
+                }
             ),
         },
         analysis: d.analysis,

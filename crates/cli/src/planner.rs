@@ -2,19 +2,25 @@
 //! soft tissue's response to each segment's six rigid unit motions (1 mm along x, y, z;
 //! 1 rad about x, y, z through the segment's default pivot, linearised). `face osteotomy
 //! --response DIR` then predicts any plan as their combination in about a microsecond per
-//! thousand nodes, small rotations linearised.
+//! thousand nodes, small rotations linearised. With `--sliding` the planner also solves
+//! the response to a unit force at each node of the sliding mucosa and released tissue
+//! (their flexibility), and a prediction runs the contact iterations on it: the linear
+//! sliding solve in about a millisecond.
 //!
 //! DIR holds `responses.bin` (the 18 fields, little-endian f64, response after response,
-//! x, y, z per node, mm per unit motion), `response.json` (its layout, the segments and
-//! pivots, the model it belongs to: its node positions and its materials' constants,
-//! `--tissue` when given) and `summary.json`. Responses are read back only for the model
-//! they were solved on: the same nodes and the same constants.
+//! x, y, z per node, mm per unit motion), with `--sliding` `flexibility.bin` (3 fields per
+//! sliding node, in the order of the model's sliding nodes, mm per N), `response.json`
+//! (its layout, the segments and pivots, the model it belongs to: its node positions and
+//! its materials' constants, `--tissue` when given, the mucosa) and `summary.json`.
+//! Responses are read back only for the model they were solved on: the same nodes and
+//! the same constants.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use maxillo_face::osteotomy::{Planner, Segment, SurgeryModel};
+use maxillo_fem::contact::Flexibility;
 use serde_json::{json, Value};
 
 use crate::osteotomy::Tissue;
@@ -32,12 +38,21 @@ pub struct Args {
     /// Replace the model's passive skin constants, as `face osteotomy --tissue`.
     #[arg(long, value_enum)]
     pub tissue: Option<Tissue>,
+    /// The mucosa over the teeth and the released tissue slide in contact on the moved
+    /// bone and teeth, as `face osteotomy --sliding` (linear): the planner also solves
+    /// their flexibility, and each prediction runs the contact iterations on it.
+    #[arg(long)]
+    pub sliding: bool,
 }
 
-/// Version 3: the model's material constants are part of its fingerprint (version 2
-/// checked its nodes only); version 2 tied the released subnasal tissue to the bone
-/// (version 1 moved it with the Le Fort I segment).
-const FORMAT: &str = "maxillo unit responses 3";
+/// Version 4: the mucosa may slide (`sliding`, with `flexibility.bin`); version 3 made
+/// the model's material constants part of its fingerprint (version 2 checked its nodes
+/// only); version 2 tied the released subnasal tissue to the bone (version 1 moved it
+/// with the Le Fort I segment).
+const FORMAT: &str = "maxillo unit responses 4";
+
+/// The previous version, read as responses with the mucosa free.
+const FORMAT_FREE: &str = "maxillo unit responses 3";
 
 /// A fingerprint of the model's node positions: node count and the sum of |coordinates|.
 fn fingerprint(s: &SurgeryModel) -> (usize, f64) {
@@ -69,6 +84,50 @@ pub fn tissue_of(dir: &Path) -> Option<Tissue> {
     }
 }
 
+/// Whether the responses in `dir` were solved with the mucosa sliding (`face planner
+/// --sliding`; false without a readable `response.json`, which [`load`] reports).
+pub fn sliding_of(dir: &Path) -> bool {
+    std::fs::read_to_string(dir.join("response.json"))
+        .ok()
+        .and_then(|text| serde_json::from_str::<Value>(&text).ok())
+        .is_some_and(|meta| meta["sliding"] == true)
+}
+
+/// Little-endian f64 bytes of fields, field after field.
+fn field_bytes(fields: &[Vec<f64>]) -> Vec<u8> {
+    let mut bytes = Vec::with_capacity(8 * fields.iter().map(Vec::len).sum::<usize>());
+    for r in fields {
+        for x in r {
+            bytes.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    bytes
+}
+
+/// Reads `count` fields of `len` values from `path`, all finite.
+fn read_fields(path: &Path, count: usize, len: usize) -> Result<Vec<Vec<f64>>> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    if bytes.len() != 8 * len * count {
+        bail!(
+            "{}: {} bytes, expected {} ({count} fields of {len} values)",
+            path.display(),
+            bytes.len(),
+            8 * len * count
+        );
+    }
+    let values: Vec<f64> = bytes
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
+        .collect();
+    if values.iter().any(|x| !x.is_finite()) {
+        bail!("{}: a value is not finite", path.display());
+    }
+    Ok(values
+        .chunks_exact(len.max(1))
+        .map(<[f64]>::to_vec)
+        .collect())
+}
+
 /// The `--tissue` value's name, as `response.json` records it.
 fn tissue_name(t: Option<Tissue>) -> Value {
     match t {
@@ -90,17 +149,20 @@ pub fn run(a: &Args) -> Result<Value> {
     }
     let t = Instant::now();
     let skin = a.tissue.map(Skin::from);
-    let (_, s, name, _) = crate::osteotomy::load_model(a.model.as_deref(), skin)?;
+    let (_, mut s, name, _) = crate::osteotomy::load_model(a.model.as_deref(), skin)?;
+    s.sliding = a.sliding;
     let t_model = t.elapsed().as_secs_f64();
     let planner = Planner::build(&s)?;
     output::ensure_dir(&a.out)?;
-    let mut bytes = Vec::with_capacity(8 * planner.responses.iter().map(Vec::len).sum::<usize>());
-    for r in &planner.responses {
-        for x in r {
-            bytes.extend_from_slice(&x.to_le_bytes());
-        }
+    output::write_bytes(
+        &a.out.join("responses.bin"),
+        &field_bytes(&planner.responses),
+    )?;
+    let mut outputs = vec!["responses.bin", "response.json", "summary.json"];
+    if let Some(flex) = &planner.contact {
+        output::write_bytes(&a.out.join("flexibility.bin"), &field_bytes(&flex.columns))?;
+        outputs.insert(1, "flexibility.bin");
     }
-    output::write_bytes(&a.out.join("responses.bin"), &bytes)?;
     let (nodes, sum) = fingerprint(&s);
     let meta = json!({
         "format": FORMAT,
@@ -113,7 +175,15 @@ pub fn run(a: &Args) -> Result<Value> {
         "segments": planner.segments,
         "pivots_mm": planner.pivots,
         "equations": planner.equations,
-        "problem": "linear static: bone-attached nodes prescribed, the soft tissue over the anterior maxilla above A point tied to the bone's tangent plane at rest, the mucosa over the teeth free (no contact)",
+        "sliding": a.sliding,
+        "contact_nodes": planner.contact.as_ref().map(|f| f.slaves.len()),
+        "contact_penalty_n_per_mm": planner.contact.as_ref().map(|f| f.penalty),
+        "flexibility_layout": planner.contact.as_ref().map(|_| "little-endian f64; for each sliding node (the model's mucosa over the teeth and released tissue, by node index) a unit force (1 N) along x, y, z; 3 values per node"),
+        "problem": if a.sliding {
+            "linear static: bone-attached nodes prescribed, the mucosa over the teeth and the soft tissue over the anterior maxilla above A point sliding without friction on the moved bone and teeth (contact, on the flexibility)"
+        } else {
+            "linear static: bone-attached nodes prescribed, the soft tissue over the anterior maxilla above A point tied to the bone's tangent plane at rest, the mucosa over the teeth free (no contact)"
+        },
     });
     output::write_json(&a.out.join("response.json"), &meta)?;
     let summary = json!({
@@ -124,8 +194,10 @@ pub fn run(a: &Args) -> Result<Value> {
         "dofs": 3 * nodes,
         "equations": planner.equations,
         "responses": planner.responses.len(),
+        "sliding": a.sliding,
+        "contact_nodes": planner.contact.as_ref().map(|f| f.slaves.len()),
         "time_s": {"model": t_model, "assemble": planner.time_assemble, "factor": planner.time_factor, "unit_solves": planner.time_solve},
-        "outputs": ["responses.bin", "response.json", "summary.json"],
+        "outputs": outputs,
     });
     output::write_json(&a.out.join("summary.json"), &summary)?;
     Ok(summary)
@@ -145,7 +217,7 @@ pub fn load(dir: &Path, s: &SurgeryModel) -> Result<Planner> {
     })?;
     let meta: Value = serde_json::from_str(&text)
         .with_context(|| format!("{}: not JSON", meta_path.display()))?;
-    if meta["format"] != FORMAT {
+    if meta["format"] != FORMAT && meta["format"] != FORMAT_FREE {
         bail!(
             "{}: not a response file of this maxillo (format {})",
             meta_path.display(),
@@ -174,29 +246,48 @@ pub fn load(dir: &Path, s: &SurgeryModel) -> Result<Planner> {
         .with_context(|| format!("{}: bad segments", meta_path.display()))?;
     let pivots: Vec<[f64; 3]> = serde_json::from_value(meta["pivots_mm"].clone())
         .with_context(|| format!("{}: bad pivots", meta_path.display()))?;
-    let bin = dir.join("responses.bin");
-    let bytes = std::fs::read(&bin).with_context(|| format!("cannot read {}", bin.display()))?;
-    let len = 3 * nodes;
-    let count = 6 * segments.len();
-    if bytes.len() != 8 * len * count || pivots.len() != segments.len() {
+    if pivots.len() != segments.len() {
         bail!(
-            "{}: {} bytes, expected {} ({count} responses of {len} values)",
-            bin.display(),
-            bytes.len(),
-            8 * len * count
+            "{}: {} pivots for {} segments",
+            meta_path.display(),
+            pivots.len(),
+            segments.len()
         );
     }
-    let values: Vec<f64> = bytes
-        .chunks_exact(8)
-        .map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
-        .collect();
-    if values.iter().any(|x| !x.is_finite()) {
-        bail!("{}: a response is not finite", bin.display());
+    let responses = read_fields(&dir.join("responses.bin"), 6 * segments.len(), 3 * nodes)?;
+    let sliding = meta["sliding"] == true;
+    if s.sliding && !sliding {
+        bail!(
+            "{}: the responses were solved with the mucosa free: run `maxillo face planner --sliding` for sliding predictions",
+            meta_path.display()
+        );
     }
+    let contact = if sliding {
+        let slaves = s.slaves();
+        if meta["contact_nodes"].as_u64() != Some(slaves.len() as u64) {
+            bail!(
+                "{}: {} sliding nodes, the model has {}",
+                meta_path.display(),
+                meta["contact_nodes"],
+                slaves.len()
+            );
+        }
+        let penalty = meta["contact_penalty_n_per_mm"]
+            .as_f64()
+            .unwrap_or(f64::NAN);
+        let columns = read_fields(&dir.join("flexibility.bin"), 3 * slaves.len(), 3 * nodes)?;
+        Some(
+            Flexibility::from_columns(slaves, columns, penalty)
+                .with_context(|| format!("{}", meta_path.display()))?,
+        )
+    } else {
+        None
+    };
     Ok(Planner {
         segments,
         pivots,
-        responses: values.chunks_exact(len).map(<[f64]>::to_vec).collect(),
+        responses,
+        contact,
         equations: meta["equations"].as_u64().unwrap_or(0) as usize,
         time_assemble: 0.0,
         time_factor: 0.0,

@@ -525,7 +525,47 @@ fn sliding_mucosa_stays_on_the_teeth() {
     assert!(c["solver"]["max_penetration_mm"].as_f64().unwrap() <= 0.1);
     assert!(c["analysis"].as_str().unwrap().contains("nonlinear"));
     assert!(c["boundary"].as_str().unwrap().contains("(contact)"));
-    // sliding and the planner's responses do not mix (contact is not linear)
+}
+
+/// `face planner --sliding`: the responses and the flexibility at the sliding nodes;
+/// `face osteotomy --response` then runs the contact on them and predicts what the linear
+/// sliding solve does, to 1e-8 mm at every landmark, in the same contact iterations.
+/// Responses solved with the mucosa free are refused for `--sliding`.
+#[test]
+fn the_sliding_planner_predicts_what_the_sliding_solve_does() {
+    let tmp = tempfile::tempdir().unwrap();
+    let resp = tmp.path().join("resp");
+    let o = maxillo(&["face", "planner", "--sliding", "--out", p(&resp)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(resp.join("flexibility.bin").is_file());
+    assert_eq!(summary(&resp)["sliding"], true);
+    for segment in ["--advance-mandible", "--advance-maxilla"] {
+        let fast = tmp.path().join(format!("fast{segment}"));
+        let full = tmp.path().join(format!("full{segment}"));
+        for (dir, extra) in [
+            (&fast, vec!["--response", p(&resp)]),
+            (&full, vec!["--sliding"]),
+        ] {
+            let mut args = vec!["face", "osteotomy", segment, "5", "--out", p(dir)];
+            args.extend(extra);
+            let o = maxillo(&args);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        }
+        let (a, b) = (summary(&fast), summary(&full));
+        assert_eq!(a["solver"]["sliding"], true, "{segment}");
+        assert_eq!(
+            a["solver"]["contact_iterations"], b["solver"]["contact_iterations"],
+            "{segment}"
+        );
+        assert!(a["solver"]["max_penetration_mm"].as_f64().unwrap() <= 0.1);
+        assert!(a["prediction"].as_str().unwrap().contains("sliding"));
+        assert_same_moves(&fast, &full);
+    }
+    // responses with the mucosa free cannot give a sliding prediction
+    let free = tmp.path().join("free");
+    let o = maxillo(&["face", "planner", "--out", p(&free)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = tmp.path().join("refused");
     let o = maxillo(&[
         "face",
         "osteotomy",
@@ -533,11 +573,14 @@ fn sliding_mucosa_stays_on_the_teeth() {
         "5",
         "--sliding",
         "--response",
-        p(tmp.path()),
+        p(&free),
         "--out",
-        p(&tmp.path().join("no")),
+        p(&out),
     ]);
     assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("face planner --sliding"), "{err}");
+    assert!(!out.exists());
 }
 
 /// `--nonlinear` on a deck read back (`face atlas`'s, whose elements come back grouped by

@@ -14,7 +14,8 @@ use std::time::Duration;
 
 use serde_json::Value;
 use serve_support::{
-    close, floats, get, http, http_with, p, planner_dir, post, start, start_with, BIN,
+    close, floats, get, http, http_with, p, planner_dir, post, sliding_planner_dir, start,
+    start_on, BIN,
 };
 
 /// A plan moving all three segments, rotations about default and landmark pivots.
@@ -392,14 +393,20 @@ fn full_solve_and_its_difference_from_the_fast_prediction() {
     }
 }
 
-/// `serve --sliding`: the full solve keeps the mucosa out of the advanced upper teeth
-/// (contact in large deformation), where without it the lips lie 2.9 mm inside them.
+/// `serve --sliding` (on a `face planner --sliding` folder): the full solve keeps the
+/// mucosa out of the advanced upper teeth (contact in large deformation), where without it
+/// the lips lie 2.9 mm inside them.
 #[test]
 fn full_solve_with_sliding_mucosa() {
     let plan = "[[move]]\nsegment = \"maxilla\"\nadvance = 5.0\n";
     let mut depth = Vec::new();
     for extra in [&[][..], &["--sliding"][..]] {
-        let server = start_with(extra);
+        let dir = if extra.is_empty() {
+            planner_dir()
+        } else {
+            sliding_planner_dir()
+        };
+        let server = start_on(dir, extra);
         let a = post(&server, "/api/solve", plan);
         assert_eq!(a.status, 200, "{}", a.text());
         let s = a.json();
@@ -453,6 +460,68 @@ fn the_fast_prediction_warns_of_tissue_inside_the_teeth() {
     let still = post(&server, "/api/check", "[[move]]\nsegment = \"mandible\"\n").json();
     assert_eq!(still["max_penetration_mm"], 0.0);
     assert!(still["warnings"].as_array().unwrap().is_empty());
+}
+
+/// On a `face planner --sliding` folder the fast prediction slides: `/api/check` and
+/// `/api/predict` keep the mucosa out of the moved teeth and equal `face osteotomy
+/// --sliding`'s linear solve at every landmark to 1e-8 mm; `/api/check` also gives the
+/// page the displacements at its vertices. `--sliding` on a folder solved with the mucosa
+/// free is refused.
+#[test]
+fn the_sliding_fast_prediction_keeps_the_mucosa_out() {
+    let server = start_on(sliding_planner_dir(), &[]);
+    let model = get(&server, "/api/model").json();
+    assert_eq!(model["sliding"], true);
+    let plan = "[[move]]\nsegment = \"mandible\"\nadvance = 5.0\n";
+    let c = post(&server, "/api/check", plan).json();
+    assert_eq!(c["sliding"], true);
+    assert!(c["max_penetration_mm"].as_f64().unwrap() <= 0.1, "{c}");
+    assert!(c["warnings"].as_array().unwrap().is_empty(), "{c}");
+    assert_eq!(
+        c["vertex_displacements_mm"].as_array().unwrap().len(),
+        model["positions"].as_array().unwrap().len()
+    );
+    let predicted = post(&server, "/api/predict", plan).json();
+    assert_eq!(predicted["sliding"], true);
+    let tmp = tempfile::tempdir().unwrap();
+    let full = osteotomy(
+        &["--advance-mandible", "5", "--sliding"],
+        &tmp.path().join("full"),
+    );
+    assert_eq!(
+        predicted["contact_iterations"],
+        full["solver"]["contact_iterations"]
+    );
+    for l in predicted["landmarks"].as_array().unwrap() {
+        let name = l["name"].as_str().unwrap();
+        let f = full["landmarks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| m["name"] == name)
+            .unwrap();
+        close(
+            &floats(&l["displacement"]),
+            &floats(&f["displacement"]),
+            1e-8,
+            name,
+        );
+    }
+    drop(server);
+    let out = Command::new(BIN)
+        .args([
+            "serve",
+            "--model",
+            p(planner_dir()),
+            "--sliding",
+            "--port",
+            "0",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("face planner --sliding"), "{err}");
 }
 
 #[test]

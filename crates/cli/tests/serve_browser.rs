@@ -1,7 +1,8 @@
 //! The planner page in headless Chromium: it loads, the mandible moves 5 mm by query
 //! parameter, the face on screen changes, the page's landmarks equal the API's, its update
-//! (median of 9) takes under 50 ms and its full solve button answers. Skipped where Chromium
-//! is absent; under CI=true that fails.
+//! (median of 9) takes under 50 ms and its full solve button answers; on a `face planner
+//! --sliding` folder it shows the server's contact prediction once the sliders rest.
+//! Skipped where Chromium is absent; under CI=true that fails.
 
 mod serve_support;
 
@@ -10,7 +11,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
-use serve_support::{close, floats, post, start};
+use serve_support::{close, floats, post, sliding_planner_dir, start, start_on};
 
 fn chromium() -> Option<PathBuf> {
     let found = ["chromium", "chromium-browser"].iter().find_map(|name| {
@@ -19,6 +20,22 @@ fn chromium() -> Option<PathBuf> {
         (out.status.success() && !path.is_empty()).then(|| PathBuf::from(path))
     });
     found.or_else(|| Some(PathBuf::from("/usr/bin/chromium")).filter(|p| p.is_file()))
+}
+
+/// The page's own account of its last update (`#prediction-json`) in a dumped DOM.
+fn page_prediction(dom: &str) -> Value {
+    let start = dom
+        .find("<pre id=\"prediction-json\"")
+        .expect("the page's prediction");
+    let text = &dom[start..];
+    let text = &text[text.find('>').unwrap() + 1..text.find("</pre>").unwrap()];
+    serde_json::from_str(
+        &text
+            .replace("&lt;", "<")
+            .replace("&gt;", ">")
+            .replace("&amp;", "&"),
+    )
+    .unwrap()
 }
 
 /// Runs headless Chromium on `url` with the flags `what` (`--screenshot=...`, `--dump-dom`);
@@ -134,18 +151,7 @@ fn the_page_moves_the_face_in_a_browser() {
         &["--dump-dom"],
         &format!("{url}?mandible.advance=5&repeat=8"),
     );
-    let start = dom
-        .find("<pre id=\"prediction-json\"")
-        .expect("the page's prediction");
-    let text = &dom[start..];
-    let text = &text[text.find('>').unwrap() + 1..text.find("</pre>").unwrap()];
-    let page: Value = serde_json::from_str(
-        &text
-            .replace("&lt;", "<")
-            .replace("&gt;", ">")
-            .replace("&amp;", "&"),
-    )
-    .unwrap();
+    let page = page_prediction(&dom);
     assert_eq!(page["webgl"], true, "WebGL in headless Chromium");
     let ms = page["update_ms"].as_f64().unwrap();
     println!(
@@ -187,4 +193,46 @@ fn the_page_moves_the_face_in_a_browser() {
         summary.starts_with("largest on the skin"),
         "the full solve on the page: {summary:?}"
     );
+    // With the mucosa sliding the page shows the server's contact prediction once the
+    // sliders rest: the landmarks of `/api/predict`, which slides.
+    let sliding = start_on(sliding_planner_dir(), &[]);
+    let dom = headless(
+        &chromium,
+        tmp.path(),
+        &["--virtual-time-budget=10000", "--dump-dom"],
+        &format!("http://127.0.0.1:{}/?mandible.advance=5", sliding.port),
+    );
+    let page = page_prediction(&dom);
+    let contact = dom
+        .split("id=\"contact\" role=\"status\">")
+        .nth(1)
+        .and_then(|s| s.split('<').next())
+        .unwrap_or("");
+    println!("the sliding page: {contact}");
+    assert_eq!(page["sliding"], true, "{contact:?}");
+    assert!(
+        contact.starts_with("mucosa sliding: contact solved"),
+        "{contact:?}"
+    );
+    let api = post(
+        &sliding,
+        "/api/predict",
+        "[[move]]\nsegment = \"mandible\"\nadvance = 5.0\n",
+    )
+    .json();
+    assert_eq!(api["sliding"], true);
+    for (l, m) in page["landmarks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(api["landmarks"].as_array().unwrap())
+    {
+        assert_eq!(l["name"], m["name"]);
+        close(
+            &floats(&l["displacement"]),
+            &floats(&m["displacement"]),
+            1e-9,
+            l["name"].as_str().unwrap(),
+        );
+    }
 }

@@ -304,6 +304,69 @@ fn planner_equals_the_linear_solve() {
     }
 }
 
+/// With the mucosa sliding the planner's prediction (the combined responses, then the
+/// contact iterations on the flexibility at the sliding nodes) is the linear sliding solve
+/// to round-off, in the same iterations: advancements, a rotation and a combined plan, on
+/// the atlas with the layered skin.
+#[test]
+fn sliding_planner_equals_the_linear_sliding_solve() {
+    use maxillo_face::osteotomy::Planner;
+    let mut s = surgery();
+    maxillo_face::tissue::Skin::Layered
+        .apply(&mut s.model)
+        .unwrap();
+    s.sliding = true;
+    let t = std::time::Instant::now();
+    let planner = Planner::build(&s).unwrap();
+    let built = t.elapsed().as_secs_f64();
+    let flex = planner.contact.as_ref().expect("the flexibility");
+    assert_eq!(flex.slaves.len(), s.slaves().len());
+    assert_eq!(flex.columns.len(), 3 * flex.slaves.len());
+    let plans = [
+        "[[move]]\nsegment = \"mandible\"\nadvance = 5.0\n",
+        "[[move]]\nsegment = \"maxilla\"\nadvance = 5.0\n",
+        "[[move]]\nsegment = \"mandible\"\npitch = 10.0\n",
+        "[[move]]\nsegment = \"maxilla\"\nadvance = 3.0\nup = -2\nyaw = 4\npivot = \"Sn\"\n[[move]]\nsegment = \"chin\"\nadvance = 2\nroll = 3\n[[move]]\nsegment = \"mandible\"\nadvance = -4\nleft = 1\npitch = 3\npivot = [0, 10, -100]\n",
+    ];
+    for text in plans {
+        let plan = Plan::parse(text, "p.toml").unwrap();
+        let motions = s.motions(&plan, "p.toml").unwrap();
+        let fast = planner.prediction(&s, &motions).unwrap();
+        let full = s
+            .predict(&motions, Kinematics::Linearised, Deformation::Linear)
+            .unwrap();
+        let scale = full.u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let diff = fast
+            .u
+            .iter()
+            .zip(&full.u)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        println!(
+            "{}: {} contact iterations ({} full), {:.2} ms ({:.1} ms full), deepest {:.4} mm, difference {diff:.1e} of {scale:.2} mm",
+            text.lines().nth(1).unwrap_or(""),
+            fast.solve.contact_iterations,
+            full.solve.contact_iterations,
+            1e3 * fast.solve.time_s,
+            1e3 * full.solve.time_s,
+            fast.solve.max_penetration_mm.unwrap_or(f64::NAN),
+        );
+        assert!(fast.solve.sliding && full.solve.sliding);
+        assert_eq!(
+            fast.solve.contact_iterations, full.solve.contact_iterations,
+            "{text}"
+        );
+        assert!(diff <= 1e-8 * scale.max(1.0), "{text}: {diff} of {scale}");
+        assert!(fast.solve.max_penetration_mm.unwrap() <= 0.1, "{text}");
+        for (a, b) in fast.ratios.iter().zip(&full.ratios) {
+            assert_eq!(a.name, b.name);
+            if let (Some(x), Some(y)) = (a.value, b.value) {
+                assert!((x - y).abs() <= 1e-8, "{text}: {} {x} {y}", a.name);
+            }
+        }
+    }
+    println!("planner built in {built:.2} s");
+}
+
 /// The linear and the large-deformation (10 increments) predictions of the motions.
 fn linear_and_nonlinear(
     s: &SurgeryModel,

@@ -31,8 +31,10 @@
 //! The pattern, ordering and symbolic factorization are built once; each iteration is one
 //! numeric factorization.
 
+mod condensed;
 mod nonlinear;
 
+pub use condensed::{flexibility, solve_contact_condensed, Flexibility};
 pub use nonlinear::{solve_static_contact_nonlinear, NonlinearContactSolution};
 
 use std::time::Instant;
@@ -285,15 +287,10 @@ pub fn solve_static_contact_tied(
             &mut rhs0,
         );
     }
-    let mut state: Vec<SlaveState> = slaves
-        .iter()
-        .map(|&a| SlaveState::new(obstacle.closest(coords[a])))
-        .collect();
-    // the first solve is without contact: it decides where contact starts
-    for it in 1..=options.max_iterations {
+    let solve = |state: &[SlaveState]| -> Result<Vec<f64>, ContactError> {
         let mut values = k_values.clone();
         let mut rhs = rhs0.clone();
-        for (&node, st) in slaves.iter().zip(&state) {
+        for (&node, st) in slaves.iter().zip(state) {
             for (plane, lambda) in st.planes() {
                 let tie = Tie {
                     node,
@@ -316,7 +313,46 @@ pub fn solve_static_contact_tied(
             .factor(&values)
             .map_err(|e| singular_error(model, &dofs, e))?;
         solver.solve_in_place(&mut rhs);
-        let u = dofs.expand(&rhs);
+        Ok(dofs.expand(&rhs))
+    };
+    let labels = &model.mesh.node_labels;
+    let (u, state, iterations, deepest) =
+        iterate(slaves, coords, labels, obstacle, penalty, options, solve)?;
+    solver.release();
+    let (active, force, gap) = outcome(&state);
+    Ok(ContactSolution {
+        u,
+        force,
+        active,
+        gap,
+        max_penetration: deepest.max(0.0),
+        iterations,
+        penalty,
+        equations: n,
+        time_s: t.elapsed().as_secs_f64(),
+    })
+}
+
+/// The augmented-Lagrangian iterations of a linear problem: `solve` gives the
+/// displacements (by global dof; only the slave nodes' are read until the last) with
+/// each slave node held on its planes ([`SlaveState::planes`]), the first solve without
+/// contact deciding where contact starts. Returns the last displacements, the slaves'
+/// states, the iteration count and the deepest penetration.
+fn iterate(
+    slaves: &[usize],
+    coords: &[[f64; 3]],
+    labels: &[u64],
+    obstacle: &dyn Obstacle,
+    penalty: f64,
+    options: &ContactOptions,
+    mut solve: impl FnMut(&[SlaveState]) -> Result<Vec<f64>, ContactError>,
+) -> Result<(Vec<f64>, Vec<SlaveState>, usize, f64), ContactError> {
+    let mut state: Vec<SlaveState> = slaves
+        .iter()
+        .map(|&a| SlaveState::new(obstacle.closest(coords[a])))
+        .collect();
+    for it in 1..=options.max_iterations {
+        let u = solve(&state)?;
         let (changed, deepest, deepest_node) = update_active_set(
             slaves,
             coords,
@@ -327,23 +363,11 @@ pub fn solve_static_contact_tied(
             &mut state,
         );
         if changed == 0 && deepest <= options.tolerance {
-            solver.release();
-            let (active, force, gap) = outcome(&state);
-            return Ok(ContactSolution {
-                u,
-                force,
-                active,
-                gap,
-                max_penetration: deepest.max(0.0),
-                iterations: it,
-                penalty,
-                equations: n,
-                time_s: t.elapsed().as_secs_f64(),
-            });
+            return Ok((u, state, it, deepest));
         }
         if it == options.max_iterations {
             return Err(not_settled(
-                model,
+                labels,
                 it,
                 deepest,
                 deepest_node,
@@ -381,11 +405,7 @@ fn check_input<'a>(
     if model.dofs_per_node() != 3 {
         return Err(input("only 3D models".into()));
     }
-    if !(options.tolerance > 0.0 && options.max_iterations >= 1)
-        || options.penalty.is_some_and(|k| !(k.is_finite() && k > 0.0))
-    {
-        return Err(input(format!("invalid options {options:?}")));
-    }
+    check_input_options(options)?;
     let nn = model.mesh.num_nodes();
     if let Some(&a) = slaves.find(|&&a| a >= nn) {
         return Err(input(format!("slave node index {a} beyond the {nn} nodes")));
@@ -393,10 +413,33 @@ fn check_input<'a>(
     Ok(())
 }
 
+/// Refuses bad options.
+fn check_input_options(options: &ContactOptions) -> Result<(), ContactError> {
+    if !(options.tolerance > 0.0 && options.max_iterations >= 1)
+        || options.penalty.is_some_and(|k| !(k.is_finite() && k > 0.0))
+    {
+        return Err(ContactError::Input {
+            what: format!("invalid options {options:?}"),
+        });
+    }
+    Ok(())
+}
+
+/// The contact penalty when the options give none: 10 times the largest diagonal
+/// stiffness (upper triangle `values` on `pattern`) of a slave node's free dof.
+pub fn default_penalty(
+    dofs: &DofMap,
+    pattern: &crate::linalg::pattern::SymmetricPattern,
+    values: &[f64],
+    slaves: &[usize],
+) -> f64 {
+    10.0 * largest_diagonal(dofs, pattern, values, slaves.iter().copied())
+}
+
 /// The error of iterations that ran out after `it`, the deepest penetration at a slave
 /// node (index `node`) and `changed` nodes still changing state.
 fn not_settled(
-    model: &Model,
+    labels: &[u64],
     it: usize,
     deepest: f64,
     node: usize,
@@ -407,7 +450,7 @@ fn not_settled(
         iterations: it,
         penetration: deepest,
         tolerance: options.tolerance,
-        node_label: model.mesh.node_labels.get(node).copied().unwrap_or(0),
+        node_label: labels.get(node).copied().unwrap_or(0),
         changed,
     }
 }
@@ -465,9 +508,9 @@ fn prepare(
         &mut rhs0,
         |e| element_stiffness(model, e).map(|k| (k, None)),
     )?;
-    let penalty = options.penalty.unwrap_or_else(|| {
-        10.0 * largest_diagonal(&dofs, solver.pattern(), &k_values, slaves.iter().copied())
-    });
+    let penalty = options
+        .penalty
+        .unwrap_or_else(|| default_penalty(&dofs, solver.pattern(), &k_values, slaves));
     Ok(Prepared {
         dofs,
         solver,

@@ -360,3 +360,47 @@ fn nonlinear_contact_small_as_linear_and_moving_obstacle_as_moving_body() {
     assert!(worst <= 1e-4, "{worst}");
     assert!(b.solution.increments.iter().all(|r| r.cutbacks == 0));
 }
+
+/// The condensed solve (the body factored once, each iteration a dense solve of the planes
+/// held) gives the full solve's iterations and answer to round-off: pressed flat, pressed
+/// and slid, into a groove and into a pit (nodes held on two and more planes).
+#[test]
+fn condensed_contact_equals_the_full_solve() {
+    use maxillo_fem::contact::{flexibility, solve_contact_condensed, Obstacle};
+    let m = block();
+    let opts = ContactOptions {
+        tolerance: 1e-4,
+        ..ContactOptions::default()
+    };
+    let cases: [(&str, f64, f64, &dyn Obstacle); 4] = [
+        ("pressed", 0.0, -0.5, &PLANE),
+        ("pressed and slid", 1.0, -0.5, &PLANE),
+        ("groove", 1.0, -0.6, &Groove),
+        ("pit", 0.6, -2.0, &Pit),
+    ];
+    for (name, dx, dz, obstacle) in cases {
+        let (step, bottom) = top_moved(&m, dx, dz);
+        let full = solve_static_contact(&m, &step, &bottom, obstacle, &opts).expect("full");
+        let (flex, u0) = flexibility(&m, &step, &bottom, &opts).expect("flexibility");
+        let labels = &m.mesh.node_labels;
+        let fast = solve_contact_condensed(&u0, &m.mesh.coords, labels, &flex, obstacle, &opts)
+            .expect("condensed");
+        let scale = full.u.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
+        let diff = full
+            .u
+            .iter()
+            .zip(&fast.u)
+            .fold(0.0_f64, |a, (x, y)| a.max((x - y).abs()));
+        println!(
+            "{name}: {} / {} iterations, {} active, |u| {scale:.3}, difference {diff:.2e}",
+            full.iterations,
+            fast.iterations,
+            full.active.iter().filter(|&&a| a).count()
+        );
+        assert_eq!(full.iterations, fast.iterations, "{name}");
+        assert_eq!(full.active, fast.active, "{name}");
+        assert!(diff <= 1e-9 * scale, "{name}: {diff:e} of {scale}");
+        assert_eq!(full.penalty, fast.penalty, "{name}");
+        assert!(fast.max_penetration <= opts.tolerance, "{name}");
+    }
+}

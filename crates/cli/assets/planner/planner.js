@@ -27,6 +27,10 @@
     for (const [f] of FIELDS) plan[seg][f] = 0;
   }
   let full = null; // the last full solve: {toml, u}
+  // with the mucosa sliding (serve --sliding): the server's contact prediction of the
+  // plan, shown once it arrives in place of the page's own combination (contact is not
+  // a combination of responses): {toml, u, lms, rs, iterations}
+  let slid = null;
   let last = null; // the last fast prediction shown
 
   function say(text) { $('message').textContent = text; }
@@ -111,19 +115,23 @@
     const t0 = performance.now();
     const c = coefficients();
     combine(c, R, u);
-    const showFull = $('show-full').checked && full && full.toml === planToml();
-    const disp = showFull ? full.u : u;
+    const toml = planToml();
+    const showFull = $('show-full').checked && full && full.toml === toml;
+    const showSlid = !showFull && slid && slid.toml === toml;
+    const disp = showFull ? full.u : showSlid ? slid.u : u;
     let max = 0;
     for (let v = 0; v < M.skin_vertices; v++) max = Math.max(max, Math.hypot(disp[3 * v], disp[3 * v + 1], disp[3 * v + 2]));
     const scale = Math.max(1, Math.ceil(2 * max) / 2);
     if (V.ok) { V.upload(disp, scale); V.draw(look()); V.finish(); }
-    const lms = landmarks(c);
-    tables(lms, ratios(lms));
+    const lms = showSlid ? slid.lms : landmarks(c);
+    tables(lms, showSlid ? slid.rs : ratios(lms));
+    $('contact').textContent = showSlid ? 'mucosa sliding: contact solved (' + slid.iterations + ' iterations)' :
+      M.sliding ? 'mucosa sliding: the contact follows when the sliders rest' : '';
     V.colourBar($('colour-bar'), scale);
     $('max-mm').textContent = max.toFixed(2);
     const ms = performance.now() - t0;
     $('update-ms').textContent = ms.toFixed(1);
-    last = { update_ms: ms, max_skin_mm: max, webgl: V.ok, landmarks: lms.map((l) => ({ name: l.name, displacement: l.d })) };
+    last = { update_ms: ms, max_skin_mm: max, webgl: V.ok, sliding: !!showSlid, landmarks: lms.map((l) => ({ name: l.name, displacement: l.d })) };
     $('prediction-json').textContent = JSON.stringify(last);
     return ms;
   }
@@ -134,8 +142,17 @@
     clearTimeout(checkTimer);
     checkTimer = setTimeout(async () => {
       try {
+        const toml = planToml();
         const s = await (await post('/api/check', 'the check')).json();
         $('check').textContent = s.warnings.join(' ');
+        if (s.sliding && toml === planToml()) {
+          slid = {
+            toml: toml, u: Float64Array.from(s.vertex_displacements_mm), iterations: s.contact_iterations,
+            lms: s.landmarks.map((l) => ({ name: l.name, kind: l.kind, d: l.displacement, m: l.magnitude })),
+            rs: s.clinical_check.map((r) => ({ name: r.ratio, value: r.value, range: r.range, inside: r.inside, source: r.source })),
+          };
+          schedule();
+        }
       } catch (e) {
         $('check').textContent = e.message;
       }
@@ -239,6 +256,7 @@
     $('reset').addEventListener('click', () => {
       for (const s of M.segments) for (const [f] of FIELDS) setValue(s, f, 0);
       schedule();
+      check();
     });
     $('solve').addEventListener('click', fullSolve);
     $('save-plan').addEventListener('click', async () => {
@@ -296,7 +314,7 @@
   const skin = M.tissue && M.tissue.dermis_young_kpa != null
     ? '; skin: dermis ' + M.tissue.dermis_young_kpa.toFixed(0) + ' kPa, hypodermis ' + M.tissue.hypodermis_young_kpa.toFixed(0) + ' kPa'
     : '';
-  $('model-name').textContent = M.model + ', ' + M.responses_from + skin;
+  $('model-name').textContent = M.model + ', ' + M.responses_from + skin + (M.sliding ? '; mucosa sliding' : '');
   buildSliders();
   controls();
   update();

@@ -3,10 +3,12 @@
 //! bad plan is `400` with `{"error": message}`.
 //!
 //! - `POST /api/predict`: the fast prediction (the unit responses combined, as `face
-//!   osteotomy --response`): every node's displacement, the landmarks and the ratios.
+//!   osteotomy --response`; with `serve --sliding` the contact iterations run on the
+//!   flexibility): every node's displacement, the landmarks and the ratios.
 //! - `POST /api/check`: how deep the fast prediction puts soft tissue inside the moved
 //!   bone and teeth, with a warning beyond 0.1 mm, and the ratios (the page asks after
-//!   each move).
+//!   each move); with the mucosa sliding also that prediction at the page's vertices and
+//!   landmarks, which the page then shows instead of its own combination.
 //! - `POST /api/solve`: the full large-deformation solve of `face osteotomy --nonlinear`
 //!   (off the async executor), and its difference from the fast prediction.
 //! - `POST /api/skin.stl`: the predicted skin, binary STL (as `skin_after.stl`).
@@ -21,7 +23,9 @@ use axum::extract::State;
 use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use maxillo_face::osteotomy::ratios::RatioCheck;
-use maxillo_face::osteotomy::{Deformation, Kinematics, LandmarkMove, Plan, RigidMotion};
+use maxillo_face::osteotomy::{
+    Deformation, Kinematics, LandmarkMove, Plan, Prediction, RigidMotion,
+};
 use serde_json::{json, Value};
 
 use super::scene::Scene;
@@ -97,11 +101,18 @@ fn plan_of(s: &AppState, body: &[u8]) -> Result<(Plan, Vec<RigidMotion>), ApiErr
 }
 
 /// The fast prediction, as `face osteotomy --response`: every node's displacement (mm),
-/// the landmarks and the ratios.
-fn fast(s: &AppState, motions: &[RigidMotion]) -> (Vec<f64>, Vec<LandmarkMove>, Vec<RatioCheck>) {
-    let u = s.loaded.planner.predict(motions);
-    let (landmarks, ratios) = s.loaded.surgery.assess(motions, Kinematics::Linearised, &u);
-    (u, landmarks, ratios)
+/// the landmarks and the ratios, with the mucosa sliding the contact iterations on the
+/// flexibility; `422` when they do not settle.
+fn fast(s: &AppState, motions: &[RigidMotion]) -> Result<Prediction, ApiError> {
+    s.loaded
+        .planner
+        .prediction(&s.loaded.surgery, motions)
+        .map_err(|e| {
+            ApiError::new(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                format!("the fast prediction failed: {e}"),
+            )
+        })
 }
 
 fn landmarks_json(landmarks: &[LandmarkMove]) -> Vec<Value> {
@@ -125,16 +136,18 @@ fn max_magnitude(u: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// How deep the fast prediction `u` of the motions puts soft tissue inside the moved bone
-/// and teeth, mm, and the warning when that is beyond what sliding allows.
-fn penetration(s: &AppState, motions: &[RigidMotion], u: &[f64]) -> (f64, Vec<String>) {
-    let surgery = &s.loaded.surgery;
-    let moved = surgery.surface.moved(surgery, motions, Kinematics::Exact);
-    let depth = surgery.penetration(&moved, u);
+/// How deep the fast prediction puts soft tissue inside the moved bone and teeth, mm,
+/// and the warning when that is beyond what sliding allows.
+fn penetration(p: &Prediction) -> (f64, Vec<String>) {
+    let depth = p.solve.max_penetration_mm.unwrap_or(0.0);
     let warnings = if depth > CHECK_DEPTH {
-        vec![format!(
-            "the fast prediction puts soft tissue {depth:.2} mm inside the moved bone or teeth (linear, the mucosa free): the full solve of `maxillo serve --sliding` keeps it out"
-        )]
+        vec![if p.solve.sliding {
+            format!(
+                "the fast prediction puts soft tissue {depth:.2} mm inside the moved bone or teeth"
+            )
+        } else {
+            format!("the fast prediction puts soft tissue {depth:.2} mm inside the moved bone or teeth (linear, the mucosa free): `maxillo serve --sliding` keeps it out")
+        }]
     } else {
         Vec::new()
     };
@@ -145,35 +158,50 @@ fn penetration(s: &AppState, motions: &[RigidMotion], u: &[f64]) -> (f64, Vec<St
 const CHECK_DEPTH: f64 = 0.1;
 
 /// `POST /api/check`: what the fast prediction of the plan leaves outside the model's
-/// validity (soft tissue inside the bone or teeth), without the displacements.
+/// validity (soft tissue inside the bone or teeth). With the mucosa sliding the page's
+/// own combination of the responses leaves the contact out, so the answer also has the
+/// sliding prediction at the page's vertices and landmarks.
 pub(crate) async fn check(State(s): State<Shared>, body: Bytes) -> Result<Response, ApiError> {
     let (_, motions) = plan_of(&s, &body)?;
-    let (u, _, ratios) = fast(&s, &motions);
-    let (depth, warnings) = penetration(&s, &motions, &u);
-    Ok(json_response(&json!({
+    let p = fast(&s, &motions)?;
+    let (depth, warnings) = penetration(&p);
+    let mut out = json!({
         "max_penetration_mm": depth,
         "warnings": warnings,
-        "clinical_check": ratios_json(&ratios),
-    })))
+        "sliding": p.solve.sliding,
+        "clinical_check": ratios_json(&p.ratios),
+    });
+    if p.solve.sliding {
+        out["contact_iterations"] = p.solve.contact_iterations.into();
+        out["landmarks"] = landmarks_json(&p.landmarks).into();
+        out["vertex_displacements_mm"] = s.scene.at_vertices(&p.u).into();
+    }
+    Ok(json_response(&out))
 }
 
 /// `POST /api/predict`.
 pub(crate) async fn predict(State(s): State<Shared>, body: Bytes) -> Result<Response, ApiError> {
     let (_, motions) = plan_of(&s, &body)?;
     let t = Instant::now();
-    let (u, landmarks, ratios) = fast(&s, &motions);
+    let p = fast(&s, &motions)?;
     let time_s = t.elapsed().as_secs_f64();
-    let (depth, warnings) = penetration(&s, &motions, &u);
+    let (depth, warnings) = penetration(&p);
     Ok(json_response(&json!({
         "max_penetration_mm": depth,
         "warnings": warnings,
-        "prediction": "combination of the unit responses (small rotations linearised)",
+        "prediction": if p.solve.sliding {
+            "combination of the unit responses, the mucosa sliding in contact on the flexibility (small rotations linearised)"
+        } else {
+            "combination of the unit responses (small rotations linearised)"
+        },
+        "sliding": p.solve.sliding,
+        "contact_iterations": p.solve.contact_iterations,
         "units": "mm; DICOM LPS",
         "motions": motions,
-        "max_displacement_mm": max_magnitude(&u),
-        "landmarks": landmarks_json(&landmarks),
-        "clinical_check": ratios_json(&ratios),
-        "displacements_mm": u,
+        "max_displacement_mm": max_magnitude(&p.u),
+        "landmarks": landmarks_json(&p.landmarks),
+        "clinical_check": ratios_json(&p.ratios),
+        "displacements_mm": p.u,
         "time_s": time_s,
     })))
 }
@@ -264,8 +292,8 @@ pub(crate) async fn solve(State(s): State<Shared>, body: Bytes) -> Result<Respon
             ))
         }
     };
-    let (u, landmarks, _) = fast(&s, &motions);
-    let diff = difference(&s, &full.u, &u, &full.landmarks, &landmarks);
+    let quick = fast(&s, &motions)?;
+    let diff = difference(&s, &full.u, &quick.u, &full.landmarks, &quick.landmarks);
     Ok(json_response(&json!({
         "analysis": format!(
             "nonlinear static (NLGEOM, total Lagrangian), neo-Hookean skin and hyperelastic muscles, {SOLVE_INCREMENTS} increments, exact rotations, {}",
@@ -284,8 +312,8 @@ pub(crate) async fn solve(State(s): State<Shared>, body: Bytes) -> Result<Respon
 /// `POST /api/skin.stl`.
 pub(crate) async fn skin_stl(State(s): State<Shared>, body: Bytes) -> Result<Response, ApiError> {
     let (_, motions) = plan_of(&s, &body)?;
-    let (u, _, _) = fast(&s, &motions);
-    let mesh = s.scene.skin_mesh(&s.loaded.surgery.model.mesh.coords, &u);
+    let p = fast(&s, &motions)?;
+    let mesh = s.scene.skin_mesh(&s.loaded.surgery.model.mesh.coords, &p.u);
     let mut bytes = Vec::new();
     maxillo_imaging::surface_io::write_stl(&mut bytes, &mesh).map_err(|e| {
         ApiError::new(

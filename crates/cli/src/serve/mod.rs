@@ -35,9 +35,10 @@ pub struct Args {
     /// planner` folder brings its own).
     #[arg(long, value_enum)]
     pub tissue: Option<crate::osteotomy::Tissue>,
-    /// The full solve keeps the mucosa and the released tissue out of the moving bone and
-    /// teeth (contact in large deformation, as `face osteotomy --nonlinear --sliding`); the
-    /// fast prediction stays linear with the mucosa free.
+    /// The mucosa and the released tissue slide in contact on the moving bone and teeth:
+    /// the fast prediction runs the contact iterations on the model's flexibility (as
+    /// `face planner --sliding`, linear), the full solve in large deformation (as `face
+    /// osteotomy --nonlinear --sliding`). A `face planner --sliding` folder brings it.
     #[arg(long)]
     pub sliding: bool,
     /// The port on 127.0.0.1; 0 takes any free port (the URL printed names it).
@@ -124,7 +125,7 @@ fn load(
     let tissue = tissue.or_else(|| dir.as_deref().and_then(crate::planner::tissue_of));
     let (atlas, mut surgery, name, _) =
         crate::osteotomy::load_model(deck.as_deref(), tissue.map(Into::into))?;
-    surgery.sliding = sliding;
+    surgery.sliding = sliding || dir.as_deref().is_some_and(crate::planner::sliding_of);
     let (planner, responses_from) = match &dir {
         Some(dir) => (
             crate::planner::load(dir, &surgery)?,

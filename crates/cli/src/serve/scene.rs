@@ -164,6 +164,7 @@ pub(crate) fn model_json(l: &Loaded, scene: &Scene) -> Value {
         "model": l.name,
         "responses_from": l.responses_from,
         "tissue": l.tissue,
+        "sliding": l.surgery.sliding,
         "units": "mm, degrees; DICOM LPS coordinates (x left, y posterior, z superior)",
         "limits": {"translation_mm": MAX_TRANSLATION, "rotation_deg": MAX_ROTATION},
         "segments": l.planner.segments,

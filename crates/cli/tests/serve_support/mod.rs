@@ -22,20 +22,29 @@ pub fn p(path: &Path) -> &str {
 /// cargo's scratch folder for tests).
 pub fn planner_dir() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-            .join(format!("serve-planner-{}", std::process::id()));
-        let out = Command::new(BIN)
-            .args(["face", "planner", "--out", p(&dir)])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        dir
-    })
+    DIR.get_or_init(|| planner("serve-planner", &[]))
+}
+
+/// A `face planner --sliding` folder of the generic atlas, written once per test binary.
+#[allow(dead_code)]
+pub fn sliding_planner_dir() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| planner("serve-planner-sliding", &["--sliding"]))
+}
+
+fn planner(name: &str, extra: &[&str]) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}-{}", std::process::id()));
+    let out = Command::new(BIN)
+        .args(["face", "planner", "--out", p(&dir)])
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    dir
 }
 
 /// A running `maxillo serve`, killed when dropped (also when an assert fails).
@@ -57,8 +66,13 @@ pub fn start() -> Server {
 
 /// A server on the planner folder with `extra` flags.
 pub fn start_with(extra: &[&str]) -> Server {
+    start_on(planner_dir(), extra)
+}
+
+/// A server on the planner folder `dir` with `extra` flags.
+pub fn start_on(dir: &Path, extra: &[&str]) -> Server {
     let child = Command::new(BIN)
-        .args(["serve", "--model", p(planner_dir()), "--port", "0"])
+        .args(["serve", "--model", p(dir), "--port", "0"])
         .args(extra)
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())

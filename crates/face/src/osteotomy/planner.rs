@@ -9,19 +9,30 @@
 //!
 //! The linear problem solved: the bone-attached nodes prescribed, the tissue released by
 //! the Le Fort I access tied to the bone's tangent plane at rest (bilateral, linear:
-//! [`SurgeryModel::ties`] with [`Kinematics::Linearised`]), the mucosa over the teeth free
-//! (no contact: unilateral contact is not linear in the motion). It equals
-//! [`SurgeryModel::predict`] without `sliding`, linearised, to round-off.
+//! [`SurgeryModel::ties`] with [`Kinematics::Linearised`]), the mucosa over the teeth free.
+//! It equals [`SurgeryModel::predict`] without `sliding`, linearised, to round-off.
+//!
+//! With `sliding` the mucosa over the teeth and the released tissue slide in contact on
+//! the moved bone and teeth instead. Contact is not linear in the motion, so the planner
+//! also keeps the model's flexibility at those nodes (their response to a unit force
+//! each, [`Flexibility`]): a plan's combined responses are the answer without contact,
+//! and the contact iterations run on the flexibility, each a dense solve of the size of
+//! the nodes touching ([`maxillo_fem::contact::solve_contact_condensed`]). That equals
+//! [`SurgeryModel::predict`] with `sliding`, linearised, to round-off, in the same
+//! iterations.
 
 use std::time::Instant;
 
 use maxillo_fem::assembly::{self, Dof, DofMap};
+use maxillo_fem::contact::{default_penalty, solve_contact_condensed, Flexibility};
 use maxillo_fem::solve::linear::{analyse, element_stiffness, singular_error, Options};
 use maxillo_fem::solve::SolveError;
 use rayon::prelude::*;
 
 use super::plan::Segment;
-use super::predict::{Deformation, Kinematics, Prediction, RigidMotion, SolveRecord, SurgeryModel};
+use super::predict::{
+    contact_options, Deformation, Kinematics, Prediction, RigidMotion, SolveRecord, SurgeryModel,
+};
 use super::segments;
 use super::OsteotomyError;
 
@@ -35,6 +46,9 @@ pub struct Planner {
     /// `6 * segments.len()` displacement fields (3 per node, mm per unit motion): for each
     /// segment translations x, y, z then rotations about x, y, z.
     pub responses: Vec<Vec<f64>>,
+    /// With the mucosa sliding: the flexibility at the sliding nodes
+    /// ([`SurgeryModel::slaves`]); `None`: the mucosa free, the released tissue tied.
+    pub contact: Option<Flexibility>,
     pub equations: usize,
     /// Seconds: assembly, factorization, the unit solves.
     pub time_assemble: f64,
@@ -81,6 +95,10 @@ impl Planner {
             |e| element_stiffness(model, e).map(|k| (k, None)),
         )?;
         let coupling = free_fixed_coupling(model, &dofs)?;
+        // sliding: the contact penalty of the full solve, on the stiffness without ties
+        let slaves = s.slaves();
+        let penalty = default_penalty(&dofs, solver.pattern(), &values, &slaves);
+        let tied = !s.sliding && !s.released.is_empty();
         // the released tissue's ties: the same penalty as the full solve's
         let k_tie = maxillo_fem::contact::TIE_PENALTY_FACTOR
             * maxillo_fem::contact::largest_diagonal(
@@ -90,7 +108,7 @@ impl Planner {
                 s.released.iter().copied(),
             );
         let coords = &model.mesh.coords;
-        if !s.released.is_empty() {
+        if tied {
             let mut scratch = vec![0.0; n];
             let ties = s.ties(&[], Kinematics::Linearised);
             maxillo_fem::contact::add_ties(
@@ -140,7 +158,7 @@ impl Planner {
                 for &(r, c, v) in &coupling {
                     b[r] -= v * g[c];
                 }
-                if !s.released.is_empty() {
+                if tied {
                     let ties = s.ties(&[unit], Kinematics::Linearised);
                     maxillo_fem::contact::add_ties(
                         &dofs,
@@ -165,10 +183,16 @@ impl Planner {
             segments_.push(seg);
             pivots.push(pivot);
         }
+        let contact = if s.sliding {
+            Some(Flexibility::new(&solver, &dofs, &slaves, penalty)?)
+        } else {
+            None
+        };
         Ok(Planner {
             segments: segments_,
             pivots,
             responses,
+            contact,
             equations: n,
             time_assemble,
             time_factor,
@@ -211,26 +235,50 @@ impl Planner {
 }
 
 impl Planner {
-    /// The fast prediction of the motions as a [`Prediction`]: the combined responses,
-    /// the landmarks and ratios measured on them (small rotations linearised), the
-    /// penetration into the moved bone and teeth.
-    pub fn prediction(&self, surgery: &SurgeryModel, motions: &[RigidMotion]) -> Prediction {
+    /// The fast prediction of the motions as a [`Prediction`]: the combined responses
+    /// (with the mucosa sliding, the contact iterations on the flexibility), the landmarks
+    /// and ratios measured on them (small rotations linearised), the penetration into the
+    /// moved bone and teeth.
+    ///
+    /// # Errors
+    /// [`OsteotomyError::Contact`] when the sliding contact does not settle, or the
+    /// flexibility does not fit the model.
+    pub fn prediction(
+        &self,
+        surgery: &SurgeryModel,
+        motions: &[RigidMotion],
+    ) -> Result<Prediction, OsteotomyError> {
         let t = Instant::now();
-        let u = self.predict(motions);
+        let mut u = self.predict(motions);
+        let moved = surgery.surface.moved(surgery, motions, Kinematics::Exact);
+        let (mut contact_iterations, mut contact_nodes) = (0, 0);
+        if let Some(flex) = &self.contact {
+            let mesh = &surgery.model.mesh;
+            let c = solve_contact_condensed(
+                &u,
+                &mesh.coords,
+                &mesh.node_labels,
+                flex,
+                &moved,
+                &contact_options(),
+            )?;
+            u = c.u;
+            (contact_iterations, contact_nodes) = (c.iterations, flex.slaves.len());
+        }
         let time_s = t.elapsed().as_secs_f64();
         let (landmarks, ratios) = surgery.assess(motions, Kinematics::Linearised, &u);
-        let moved = surgery.surface.moved(surgery, motions, Kinematics::Exact);
         let max_penetration_mm = Some(surgery.penetration(&moved, &u));
-        Prediction {
+        let sliding = self.contact.is_some();
+        Ok(Prediction {
             motions: motions.to_vec(),
             landmarks,
             ratios,
             solve: SolveRecord {
                 deformation: Deformation::Linear,
-                sliding: false,
-                contact_iterations: 0,
-                contact_nodes: 0,
-                tied_nodes: surgery.released.len(),
+                sliding,
+                contact_iterations,
+                contact_nodes,
+                tied_nodes: if sliding { 0 } else { surgery.released.len() },
                 max_penetration_mm,
                 equations: self.equations,
                 prescribed_nodes: surgery.segments.bone.len() - surgery.released.len()
@@ -240,7 +288,7 @@ impl Planner {
             },
             step: surgery.step("OSTEOTOMY", motions, Kinematics::Linearised),
             u,
-        }
+        })
     }
 }
 

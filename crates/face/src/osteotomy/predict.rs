@@ -32,7 +32,7 @@ use crate::atlas::Atlas;
 pub const SLIDING_TOLERANCE: f64 = 0.05;
 
 /// The contact settings of the sliding mucosa.
-fn contact_options() -> ContactOptions {
+pub(crate) fn contact_options() -> ContactOptions {
     ContactOptions {
         tolerance: SLIDING_TOLERANCE,
         max_iterations: 200,
@@ -449,7 +449,7 @@ impl SurgeryModel {
 
     /// The nodes that slide in contact with `sliding`: the mucosa over the teeth and the
     /// released tissue (which may then leave the bone and follows its curvature), sorted.
-    fn slaves(&self) -> Vec<usize> {
+    pub fn slaves(&self) -> Vec<usize> {
         let mut v: Vec<usize> = self
             .surface
             .teeth

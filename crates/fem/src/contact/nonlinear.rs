@@ -13,8 +13,8 @@
 use std::time::Instant;
 
 use super::{
-    check_input, largest_diagonal, not_settled, outcome, plane_gap, update_active_set,
-    ContactError, ContactOptions, Obstacle, SlaveState,
+    check_input, default_penalty, not_settled, outcome, plane_gap, update_active_set, ContactError,
+    ContactOptions, Obstacle, SlaveState,
 };
 use crate::model::{Incrementation, Step};
 use crate::solve::newton::{
@@ -90,7 +90,7 @@ pub fn solve_static_contact_nonlinear(
             let zero = vec![0.0; sys.dofs.dofs.len()];
             sys.assemble(&zero, true, None)
                 .map_err(|f| ContactError::from(failure_error(model, f)))?;
-            10.0 * largest_diagonal(&sys.dofs, &sys.pattern, &sys.values, slaves.iter().copied())
+            default_penalty(&sys.dofs, &sys.pattern, &sys.values, slaves)
         }
     };
     let planes_of = |state: &[SlaveState]| -> Vec<MovingPlane> {
@@ -153,7 +153,7 @@ pub fn solve_static_contact_nonlinear(
         if it == options.max_iterations {
             sys.planes.clear();
             return Err(not_settled(
-                model,
+                &model.mesh.node_labels,
                 it,
                 deepest,
                 deepest_node,
