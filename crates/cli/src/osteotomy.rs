@@ -314,7 +314,7 @@ pub fn run(a: &Args) -> Result<Value> {
     };
     output::check_finite("the predicted displacements", &p.u)?;
     let written = outputs::write_files(&a.out, &atlas, &surgery, &p)?;
-    let warnings = summary::warnings(&p, cfg.model.is_some() && a.nonlinear);
+    let warnings = summary::warnings(&p, cfg.model.is_some() && a.nonlinear, a.response.is_some());
     for w in &warnings {
         eprintln!("warning: face osteotomy: {w}");
     }

@@ -208,8 +208,13 @@ fn the_page_moves_the_face_in_a_browser() {
         .nth(1)
         .and_then(|s| s.split('<').next())
         .unwrap_or("");
-    println!("the sliding page: {contact}");
-    assert_eq!(page["sliding"], true, "{contact:?}");
+    let check = dom
+        .split("id=\"check\" class=\"warning\" role=\"status\">")
+        .nth(1)
+        .and_then(|s| s.split('<').next())
+        .unwrap_or("");
+    println!("the sliding page: {contact} {check}");
+    assert_eq!(page["sliding"], true, "{contact:?} {check:?}");
     assert!(
         contact.starts_with("mucosa sliding: contact solved"),
         "{contact:?}"

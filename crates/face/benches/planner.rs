@@ -4,6 +4,11 @@
 //! mandibular rotation (chin up): the linear solve with exact rotations, and (on the
 //! default atlas) the large-deformation solve.
 //!
+//! With the mucosa sliding (`face planner --sliding`, on the default atlas): the time to
+//! solve the flexibility at the sliding nodes too, the time per plan (the combination and
+//! the contact iterations on the flexibility) and its difference from the full linear
+//! sliding solve.
+//!
 //! Run: `cargo bench -p maxillo-face --bench planner` (`-- 1` the default atlas only;
 //! `-- 1 100` also the atlas with about 100k nodes). Targets: one plan in <= 1 ms on the
 //! default atlas, <= 16 ms on the 100k-node model.
@@ -100,5 +105,70 @@ fn main() {
                 println!("{line}  (solve {:.2} s)", f.solve.time_s);
             }
         }
+        if size < 100 {
+            sliding(&s);
+        }
+    }
+}
+
+/// The planner with the mucosa sliding: build, per plan, and the difference from the full
+/// linear sliding solve (the same linearised plan) at each landmark.
+fn sliding(s: &SurgeryModel) {
+    let mut s = s.clone();
+    s.sliding = true;
+    let t = Instant::now();
+    let planner = Planner::build(&s).expect("sliding planner");
+    let flex = planner.contact.as_ref().expect("flexibility");
+    let bytes = 8 * flex.columns.iter().map(Vec::len).sum::<usize>();
+    println!(
+        "sliding: {} sliding nodes, flexibility {:.1} MB; planner {:.2} s",
+        flex.slaves.len(),
+        bytes as f64 / 1e6,
+        t.elapsed().as_secs_f64()
+    );
+    for (label, text) in [
+        (
+            "5 mm advancement",
+            "[[move]]\nsegment = \"mandible\"\nadvance = 5.0\n",
+        ),
+        (
+            "5 mm Le Fort I",
+            "[[move]]\nsegment = \"maxilla\"\nadvance = 5.0\n",
+        ),
+        (
+            "10 deg rotation",
+            "[[move]]\nsegment = \"mandible\"\npitch = 10.0\n",
+        ),
+    ] {
+        let plan = Plan::parse(text, label).expect("plan");
+        let motions = s.motions(&plan, label).expect("motions");
+        let reps = 50;
+        let t = Instant::now();
+        let mut fast = planner.prediction(&s, &motions).expect("fast");
+        for _ in 1..reps {
+            fast = planner.prediction(&s, &motions).expect("fast");
+        }
+        let per_plan = t.elapsed().as_secs_f64() / reps as f64;
+        let full = s
+            .predict(&motions, Kinematics::Linearised, Deformation::Linear)
+            .expect("full");
+        let worst = fast
+            .landmarks
+            .iter()
+            .zip(&full.landmarks)
+            .map(|(a, b)| {
+                (0..3)
+                    .map(|k| (a.displacement[k] - b.displacement[k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(0.0, f64::max);
+        println!(
+            "  {label}: {:.3} ms per plan ({} contact iterations; full linear sliding solve {:.1} ms), largest landmark difference {worst:.1e} mm, deepest {:.4} mm",
+            1e3 * per_plan,
+            fast.solve.contact_iterations,
+            1e3 * full.solve.time_s,
+            fast.solve.max_penetration_mm.unwrap_or(f64::NAN)
+        );
     }
 }

@@ -319,18 +319,36 @@ pub fn solve_static_contact_tied(
     let (u, state, iterations, deepest) =
         iterate(slaves, coords, labels, obstacle, penalty, options, solve)?;
     solver.release();
-    let (active, force, gap) = outcome(&state);
-    Ok(ContactSolution {
-        u,
-        force,
-        active,
-        gap,
-        max_penetration: deepest.max(0.0),
-        iterations,
-        penalty,
-        equations: n,
-        time_s: t.elapsed().as_secs_f64(),
-    })
+    Ok(ContactSolution::of(
+        u, &state, iterations, deepest, penalty, n, t,
+    ))
+}
+
+impl ContactSolution {
+    /// The solution `u` found in `iterations` with the slaves in `state`, `deepest` the
+    /// deepest penetration, begun at `t`.
+    fn of(
+        u: Vec<f64>,
+        state: &[SlaveState],
+        iterations: usize,
+        deepest: f64,
+        penalty: f64,
+        equations: usize,
+        t: Instant,
+    ) -> ContactSolution {
+        let (active, force, gap) = outcome(state);
+        ContactSolution {
+            u,
+            force,
+            active,
+            gap,
+            max_penetration: deepest.max(0.0),
+            iterations,
+            penalty,
+            equations,
+            time_s: t.elapsed().as_secs_f64(),
+        }
+    }
 }
 
 /// The augmented-Lagrangian iterations of a linear problem: `solve` gives the

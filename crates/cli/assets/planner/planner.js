@@ -137,26 +137,29 @@
   }
 
   // ---- what the server says of the plan (soft tissue inside the bone), after a pause ---
+  // (with the mucosa sliding also its contact prediction, shown at once)
+  async function askCheck() {
+    try {
+      const toml = planToml();
+      const s = await (await post('/api/check', 'the check')).json();
+      $('check').textContent = s.warnings.join(' ');
+      if (s.sliding && toml === planToml()) {
+        slid = {
+          toml: toml, u: Float64Array.from(s.vertex_displacements_mm), iterations: s.contact_iterations,
+          lms: s.landmarks.map((l) => ({ name: l.name, kind: l.kind, d: l.displacement, m: l.magnitude })),
+          rs: s.clinical_check.map((r) => ({ name: r.ratio, value: r.value, range: r.range, inside: r.inside, source: r.source })),
+        };
+        update();
+      }
+    } catch (e) {
+      $('check').textContent = e.message;
+    }
+  }
+
   let checkTimer = null;
   function check() {
     clearTimeout(checkTimer);
-    checkTimer = setTimeout(async () => {
-      try {
-        const toml = planToml();
-        const s = await (await post('/api/check', 'the check')).json();
-        $('check').textContent = s.warnings.join(' ');
-        if (s.sliding && toml === planToml()) {
-          slid = {
-            toml: toml, u: Float64Array.from(s.vertex_displacements_mm), iterations: s.contact_iterations,
-            lms: s.landmarks.map((l) => ({ name: l.name, kind: l.kind, d: l.displacement, m: l.magnitude })),
-            rs: s.clinical_check.map((r) => ({ name: r.ratio, value: r.value, range: r.range, inside: r.inside, source: r.source })),
-          };
-          schedule();
-        }
-      } catch (e) {
-        $('check').textContent = e.message;
-      }
-    }, 300);
+    checkTimer = setTimeout(askCheck, 300);
   }
 
   let pending = false;
@@ -319,7 +322,7 @@
   controls();
   update();
   if (applyQuery()) {
-    check();
+    askCheck();
     // ?repeat=N: the move's update N times more; the page reports the median.
     const n = Math.min(Math.max(parseInt(new URLSearchParams(window.location.search).get('repeat'), 10) || 0, 0), 50);
     const times = [update()];

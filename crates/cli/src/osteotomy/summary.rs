@@ -109,8 +109,8 @@ pub fn tissue(model: &Model, skin: Option<Skin>) -> TissueOut {
 }
 
 /// The warnings of a prediction: ratios outside their ranges, large moves solved linearly,
-/// soft tissue inside the moved bone or teeth.
-pub fn warnings(p: &Prediction, nonlinear_patient: bool) -> Vec<String> {
+/// soft tissue inside the moved bone or teeth (`from_responses`: a planner's prediction).
+pub fn warnings(p: &Prediction, nonlinear_patient: bool, from_responses: bool) -> Vec<String> {
     let mut w: Vec<String> = p
         .ratios
         .iter()
@@ -133,7 +133,16 @@ pub fn warnings(p: &Prediction, nonlinear_patient: bool) -> Vec<String> {
         w.push("a move over 8 mm: large deformation (--nonlinear) differs visibly from the linear answer".into());
     }
     if let Some(d) = p.solve.max_penetration_mm.filter(|&d| d > 0.1) {
-        w.push(format!("soft tissue penetrates the moved bone or teeth by {d:.2} mm: --sliding keeps the mucosa on their surface"));
+        let hint = match (p.solve.sliding, from_responses) {
+            (true, _) => "",
+            (false, true) => {
+                ": the responses of `face planner --sliding` keep the mucosa on their surface"
+            }
+            (false, false) => ": --sliding keeps the mucosa on their surface",
+        };
+        w.push(format!(
+            "soft tissue penetrates the moved bone or teeth by {d:.2} mm{hint}"
+        ));
     }
     if nonlinear_patient {
         w.push("the patient's large-deformation model uses the atlas's generic fibre directions for the muscle law".into());

@@ -146,7 +146,7 @@ fn penetration(p: &Prediction) -> (f64, Vec<String>) {
                 "the fast prediction puts soft tissue {depth:.2} mm inside the moved bone or teeth"
             )
         } else {
-            format!("the fast prediction puts soft tissue {depth:.2} mm inside the moved bone or teeth (linear, the mucosa free): `maxillo serve --sliding` keeps it out")
+            format!("the fast prediction puts soft tissue {depth:.2} mm inside the moved bone or teeth (linear, the mucosa free): `maxillo serve --sliding` (a `face planner --sliding` folder) keeps it out")
         }]
     } else {
         Vec::new()

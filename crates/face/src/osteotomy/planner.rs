@@ -36,6 +36,10 @@ use super::predict::{
 use super::segments;
 use super::OsteotomyError;
 
+/// The largest flexibility a sliding planner keeps (three fields per sliding node), bytes:
+/// it grows as the sliding nodes times the nodes, 9 MB on the default atlas.
+pub const MAX_FLEXIBILITY_BYTES: usize = 2_000_000_000;
+
 /// The unit responses of a model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Planner {
@@ -184,6 +188,18 @@ impl Planner {
             pivots.push(pivot);
         }
         let contact = if s.sliding {
+            let bytes = 8 * 3 * slaves.len() * dofs.dofs.len();
+            if bytes > MAX_FLEXIBILITY_BYTES {
+                return Err(OsteotomyError::Model {
+                    what: format!(
+                        "the flexibility at the {} sliding nodes of {} nodes would take {:.1} GB (at most {:.1}): solve each plan in full (face osteotomy --sliding)",
+                        slaves.len(),
+                        model.mesh.num_nodes(),
+                        bytes as f64 / 1e9,
+                        MAX_FLEXIBILITY_BYTES as f64 / 1e9
+                    ),
+                });
+            }
             Some(Flexibility::new(&solver, &dofs, &slaves, penalty)?)
         } else {
             None

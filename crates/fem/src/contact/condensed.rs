@@ -13,9 +13,7 @@
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
-use super::{
-    iterate, outcome, prepare, ContactError, ContactOptions, ContactSolution, Obstacle, Prepared,
-};
+use super::{iterate, prepare, ContactError, ContactOptions, ContactSolution, Obstacle, Prepared};
 use crate::assembly::{Dof, DofMap};
 use crate::linalg::CholeskySolver;
 use crate::model::{Model, Step};
@@ -246,16 +244,7 @@ pub fn solve_contact_condensed(
             }
         }
     }
-    let (active, force, gap) = outcome(&state);
-    Ok(ContactSolution {
-        u,
-        force,
-        active,
-        gap,
-        max_penetration: deepest.max(0.0),
-        iterations,
-        penalty,
-        equations: 0,
-        time_s: t.elapsed().as_secs_f64(),
-    })
+    Ok(ContactSolution::of(
+        u, &state, iterations, deepest, penalty, 0, t,
+    ))
 }
