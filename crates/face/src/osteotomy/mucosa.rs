@@ -129,6 +129,16 @@ impl BoneSurface {
                 at[a] = [0, 1, 2].map(|k| coords[a][k] + d[k]);
             }
         }
+        self.at(&at)
+    }
+
+    /// The surface at rest in `model` (the one it was made from).
+    pub fn moved_rest(&self, model: &Model) -> MovedSurface {
+        self.at(&model.mesh.coords)
+    }
+
+    /// The surface with its nodes at `at` (by node index).
+    fn at(&self, at: &[[f64; 3]]) -> MovedSurface {
         // the surface's nodes numbered compactly; degenerate triangles left out
         let mut index: HashMap<usize, u32> = HashMap::new();
         let mut vertices = Vec::new();

@@ -134,6 +134,10 @@ pub struct SurgeryModel {
     pub sliding: bool,
     /// The fixed top nodes of the cap on the upper cut edge ([`super::boundary`]).
     pub cap_top: Vec<usize>,
+    /// The soft-tissue nodes [`SurgeryModel::penetration`] measures, sorted: the skin, the
+    /// mucosa over the teeth and the released tissue, less the nodes already inside the
+    /// bone and teeth surface at rest (beyond its border, [`REST_INSIDE`]).
+    pub touching: Vec<usize>,
     /// Why `finite` is `None` for a patient deck ([`super::twin`]).
     pub no_finite: Option<String>,
 }
@@ -192,6 +196,27 @@ pub struct Prediction {
     pub step: Step,
 }
 
+/// The soft-tissue nodes that can touch the bone and teeth (`SKIN`, the mucosa over the
+/// teeth, the released tissue), less those inside the surface at rest: they lie beyond its
+/// border (the skin near the model's cut edges), not in the bone. Sorted.
+fn touching(model: &Model, surface: &BoneSurface, released: &[usize]) -> Vec<usize> {
+    let mut nodes: Vec<usize> = model
+        .node_sets
+        .get("SKIN")
+        .into_iter()
+        .flatten()
+        .chain(&surface.teeth)
+        .chain(released)
+        .copied()
+        .collect();
+    nodes.sort_unstable();
+    nodes.dedup();
+    let rest = surface.moved_rest(model);
+    let coords = &model.mesh.coords;
+    nodes.retain(|&a| rest.gap(coords[a]).is_none_or(|g| g >= -REST_INSIDE));
+    nodes
+}
+
 impl SurgeryModel {
     /// A model and its landmarks: cuts the segments and adds their node sets.
     ///
@@ -219,17 +244,19 @@ impl SurgeryModel {
         // the upper incisor to the Le Fort I segment's back end
         let a_z = landmarks.hard("A")?[2];
         let front_y = 0.5 * (landmarks.hard("UI")?[1] + segments.cuts.le_fort_back_y);
-        let released = segments.nodes[&Segment::Maxilla]
+        let released: Vec<usize> = segments.nodes[&Segment::Maxilla]
             .iter()
             .copied()
             .filter(|&a| model.mesh.coords[a][2] > a_z && model.mesh.coords[a][1] < front_y)
             .filter(|&a| surface.node_normal(&model.mesh.coords, a).is_some())
             .collect();
+        let touching = touching(&model, &surface, &released);
         Ok(SurgeryModel {
             surface,
             released,
             sliding: false,
             cap_top,
+            touching,
             no_finite: None,
             model,
             finite,
@@ -477,25 +504,9 @@ impl SurgeryModel {
     /// inner nodes over the oral cavity rest on nothing and are left out, and so is a node
     /// already inside the surface at rest (beyond its border, [`REST_INSIDE`]).
     pub fn penetration(&self, surface: &MovedSurface, u: &[f64]) -> f64 {
-        let mut nodes: Vec<usize> = self
-            .model
-            .node_sets
-            .get("SKIN")
-            .into_iter()
-            .flatten()
-            .chain(&self.surface.teeth)
-            .chain(&self.released)
-            .copied()
-            .collect();
-        nodes.sort_unstable();
-        nodes.dedup();
-        let rest = self.surface.moved(self, &[], Kinematics::Exact);
         let coords = &self.model.mesh.coords;
-        nodes
+        self.touching
             .iter()
-            // a node inside at rest lies beyond the surface's border (the skin near the
-            // model's cut edges), not in the bone
-            .filter(|&&a| rest.gap(coords[a]).is_none_or(|g| g >= -REST_INSIDE))
             .filter_map(|&a| {
                 let x = [0, 1, 2].map(|k| coords[a][k] + u[3 * a + k]);
                 surface.gap(x).map(|g| -g)
