@@ -69,12 +69,19 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 }
 
 impl Planner {
-    /// Factors the model once and solves its `6 x 3` unit responses.
+    /// Factors the model once and solves its `6 x 3` unit responses; with `s.sliding`
+    /// also its flexibility at the sliding nodes.
     ///
     /// # Errors
     /// [`OsteotomyError::Solve`] when the model cannot be solved; as
-    /// [`segments::default_pivot`].
+    /// [`segments::default_pivot`]; [`OsteotomyError::Model`] when the flexibility would
+    /// take more than [`MAX_FLEXIBILITY_BYTES`].
     pub fn build(s: &SurgeryModel) -> Result<Planner, OsteotomyError> {
+        Planner::build_within(s, MAX_FLEXIBILITY_BYTES)
+    }
+
+    /// [`Planner::build`] with a flexibility of at most `max_bytes`.
+    fn build_within(s: &SurgeryModel, max_bytes: usize) -> Result<Planner, OsteotomyError> {
         let model = &s.model;
         let options = Options::default();
         let zero = s.step("PLANNER", &[], Kinematics::Linearised);
@@ -189,14 +196,14 @@ impl Planner {
         }
         let contact = if s.sliding {
             let bytes = 8 * 3 * slaves.len() * dofs.dofs.len();
-            if bytes > MAX_FLEXIBILITY_BYTES {
+            if bytes > max_bytes {
                 return Err(OsteotomyError::Model {
                     what: format!(
                         "the flexibility at the {} sliding nodes of {} nodes would take {:.1} GB (at most {:.1}): solve each plan in full (face osteotomy --sliding)",
                         slaves.len(),
                         model.mesh.num_nodes(),
                         bytes as f64 / 1e9,
-                        MAX_FLEXIBILITY_BYTES as f64 / 1e9
+                        max_bytes as f64 / 1e9
                     ),
                 });
             }
@@ -346,4 +353,29 @@ fn free_fixed_coupling(
         coupling.extend(b?);
     }
     Ok(coupling)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::atlas::{Atlas, AtlasParams};
+
+    /// A sliding planner whose flexibility would pass the limit is refused with the
+    /// reason; within it, it keeps three fields per sliding node.
+    #[test]
+    fn a_flexibility_beyond_the_limit_is_refused() {
+        let atlas = Atlas::generate(&AtlasParams::default()).unwrap();
+        let mut s = SurgeryModel::of_atlas(&atlas).unwrap();
+        s.sliding = true;
+        let need = 8 * 3 * s.slaves().len() * 3 * s.model.mesh.num_nodes();
+        let e = Planner::build_within(&s, need - 1).unwrap_err().to_string();
+        assert!(
+            e.contains("flexibility") && e.contains("face osteotomy --sliding"),
+            "{e}"
+        );
+        let p = Planner::build_within(&s, need).unwrap();
+        let flex = p.contact.unwrap();
+        assert_eq!(flex.columns.len(), 3 * s.slaves().len());
+        assert_eq!(8 * flex.columns.iter().map(Vec::len).sum::<usize>(), need);
+    }
 }
