@@ -14,8 +14,8 @@ use std::time::Duration;
 
 use serde_json::Value;
 use serve_support::{
-    close, floats, get, http, http_with, p, planner_dir, post, sliding_planner_dir, start,
-    start_on, BIN,
+    close, floats, get, http, http_with, p, planner_dir, post, same_landmarks, sliding_planner_dir,
+    start, start_on, BIN,
 };
 
 /// A plan moving all three segments, rotations about default and landmark pivots.
@@ -108,15 +108,7 @@ fn prediction_equals_face_osteotomy_response() {
     );
     assert_eq!(ours.len(), theirs.len());
     assert!(ours.len() >= 14, "{} landmarks", ours.len());
-    for (l, m) in ours.iter().zip(theirs) {
-        assert_eq!(l["name"], m["name"]);
-        close(
-            &floats(&l["displacement"]),
-            &floats(&m["displacement"]),
-            1e-9,
-            l["name"].as_str().unwrap(),
-        );
-    }
+    same_landmarks(&api["landmarks"], &summary["landmarks"], 1e-9);
     let csv = std::fs::read_to_string(out.join("landmarks.csv")).unwrap();
     for (row, l) in csv.lines().skip(1).zip(ours) {
         let f: Vec<&str> = row.split(',').collect();
@@ -377,20 +369,7 @@ fn full_solve_and_its_difference_from_the_fast_prediction() {
     let file = tmp.path().join("plan.toml");
     std::fs::write(&file, plan).unwrap();
     let summary = osteotomy(&["--nonlinear", "--plan", p(&file)], &tmp.path().join("nl"));
-    for (l, m) in s["landmarks"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .zip(summary["landmarks"].as_array().unwrap())
-    {
-        assert_eq!(l["name"], m["name"]);
-        close(
-            &floats(&l["displacement"]),
-            &floats(&m["displacement"]),
-            1e-9,
-            l["name"].as_str().unwrap(),
-        );
-    }
+    same_landmarks(&s["landmarks"], &summary["landmarks"], 1e-9);
 }
 
 /// `serve --sliding` (on a `face planner --sliding` folder): the full solve keeps the
@@ -492,21 +471,7 @@ fn the_sliding_fast_prediction_keeps_the_mucosa_out() {
         predicted["contact_iterations"],
         full["solver"]["contact_iterations"]
     );
-    for l in predicted["landmarks"].as_array().unwrap() {
-        let name = l["name"].as_str().unwrap();
-        let f = full["landmarks"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|m| m["name"] == name)
-            .unwrap();
-        close(
-            &floats(&l["displacement"]),
-            &floats(&f["displacement"]),
-            1e-8,
-            name,
-        );
-    }
+    same_landmarks(&predicted["landmarks"], &full["landmarks"], 1e-8);
     drop(server);
     let out = Command::new(BIN)
         .args([

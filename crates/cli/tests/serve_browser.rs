@@ -11,7 +11,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
-use serve_support::{close, floats, post, sliding_planner_dir, start, start_on};
+use serve_support::{post, same_landmarks, sliding_planner_dir, start, start_on};
 
 fn chromium() -> Option<PathBuf> {
     let found = ["chromium", "chromium-browser"].iter().find_map(|name| {
@@ -165,17 +165,7 @@ fn the_page_moves_the_face_in_a_browser() {
         "[[move]]\nsegment = \"mandible\"\nadvance = 5.0\n",
     )
     .json();
-    let ours = page["landmarks"].as_array().unwrap();
-    assert_eq!(ours.len(), api["landmarks"].as_array().unwrap().len());
-    for (l, m) in ours.iter().zip(api["landmarks"].as_array().unwrap()) {
-        assert_eq!(l["name"], m["name"]);
-        close(
-            &floats(&l["displacement"]),
-            &floats(&m["displacement"]),
-            1e-9,
-            l["name"].as_str().unwrap(),
-        );
-    }
+    same_landmarks(&page["landmarks"], &api["landmarks"], 1e-9);
     // The full solve button (?solve=1), its answer waited for in virtual time.
     let dom = headless(
         &chromium,
@@ -226,18 +216,5 @@ fn the_page_moves_the_face_in_a_browser() {
     )
     .json();
     assert_eq!(api["sliding"], true);
-    for (l, m) in page["landmarks"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .zip(api["landmarks"].as_array().unwrap())
-    {
-        assert_eq!(l["name"], m["name"]);
-        close(
-            &floats(&l["displacement"]),
-            &floats(&m["displacement"]),
-            1e-9,
-            l["name"].as_str().unwrap(),
-        );
-    }
+    same_landmarks(&page["landmarks"], &api["landmarks"], 1e-9);
 }

@@ -277,6 +277,17 @@ fn bad_plans_name_file_and_line() {
         .contains("moves nothing"));
 }
 
+/// The largest difference between two displacement fields, and the largest value of the
+/// second.
+fn largest_difference(fast: &[f64], full: &[f64]) -> (f64, f64) {
+    let scale = full.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let diff = fast
+        .iter()
+        .zip(full)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    (diff, scale)
+}
+
 #[test]
 fn planner_equals_the_linear_solve() {
     use maxillo_face::osteotomy::Planner;
@@ -295,11 +306,7 @@ fn planner_equals_the_linear_solve() {
         let full = s
             .predict(&motions, Kinematics::Linearised, Deformation::Linear)
             .unwrap();
-        let scale = full.u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let diff = fast
-            .iter()
-            .zip(&full.u)
-            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        let (diff, scale) = largest_difference(&fast, &full.u);
         assert!(diff <= 1e-8 * scale.max(1.0), "{text}: {diff} of {scale}");
     }
 }
@@ -335,12 +342,7 @@ fn sliding_planner_equals_the_linear_sliding_solve() {
         let full = s
             .predict(&motions, Kinematics::Linearised, Deformation::Linear)
             .unwrap();
-        let scale = full.u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let diff = fast
-            .u
-            .iter()
-            .zip(&full.u)
-            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        let (diff, scale) = largest_difference(&fast.u, &full.u);
         println!(
             "{}: {} contact iterations ({} full), {:.2} ms ({:.1} ms full), deepest {:.4} mm, difference {diff:.1e} of {scale:.2} mm",
             text.lines().nth(1).unwrap_or(""),

@@ -181,6 +181,23 @@ pub fn close(a: &[f64], b: &[f64], tol: f64, what: &str) {
     }
 }
 
+/// Asserts that two JSON landmark lists (`[{name, displacement}, ...]`) name the same
+/// landmarks in the same order and that their displacements agree to `tol` mm.
+#[allow(dead_code)]
+pub fn same_landmarks(a: &Value, b: &Value, tol: f64) {
+    let (a, b) = (a.as_array().unwrap(), b.as_array().unwrap());
+    assert_eq!(a.len(), b.len(), "landmark counts");
+    for (l, m) in a.iter().zip(b) {
+        assert_eq!(l["name"], m["name"]);
+        close(
+            &floats(&l["displacement"]),
+            &floats(&m["displacement"]),
+            tol,
+            l["name"].as_str().unwrap(),
+        );
+    }
+}
+
 /// A JSON array of numbers.
 pub fn floats(v: &Value) -> Vec<f64> {
     v.as_array()
